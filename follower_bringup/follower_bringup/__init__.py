@@ -1,0 +1,1 @@
+"""Launcher scripts and shared robot description for the follower graph."""

@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>follower_bringup</name>
+  <version>0.1.0</version>
+  <description>Launcher scripts and shared robot description for the follower graph.</description>
+  <maintainer email="follower@example.com">follower developers</maintainer>
+  <license>MIT</license>
+
+  <exec_depend>follower_perception</exec_depend>
+  <exec_depend>follower_planner</exec_depend>
+  <exec_depend>follower_control</exec_depend>
+  <exec_depend>follower_drivers</exec_depend>
+  <exec_depend>follower_core</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

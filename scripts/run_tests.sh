@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# The README's test command: set up from nothing if needed, then run every test.
+# Each run gets its own ROS domain so that parallel runs do not see each other's topics.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+bash scripts/setup.sh
+# shellcheck disable=SC1091
+source scripts/env.sh
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+echo "run_tests: ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
+exec python -m pytest "$@"
