@@ -157,13 +157,16 @@ class RosHarness:
               param_files: tuple[str | Path, ...] = (), ros_args: tuple[str, ...] = (),
               args: tuple[str, ...] = (), with_robot_yaml: bool = False) -> ManagedProcess:
         """Start a built executable on this domain with parameter files and overrides."""
-        argv = [str(executable_path(package, executable)), *args, '--ros-args']
+        argv = [str(executable_path(package, executable)), *args]
         files = ([ROBOT_YAML] if with_robot_yaml else []) + [Path(p) for p in param_files]
+        ros_argv: list[str] = []
         for path in files:
-            argv += ['--params-file', str(path)]
+            ros_argv += ['--params-file', str(path)]
         for name, value in (params or {}).items():
-            argv += ['-p', f'{name}:={_param_literal(value)}']
-        argv += list(ros_args)
+            ros_argv += ['-p', f'{name}:={_param_literal(value)}']
+        ros_argv += list(ros_args)
+        if ros_argv:
+            argv += ['--ros-args', *ros_argv]
         log_path = self.tmp_path / f'{executable}_{len(self.processes)}.log'
         process = ManagedProcess(argv, self.env, log_path)
         self.processes.append(process)

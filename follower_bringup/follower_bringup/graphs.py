@@ -1,0 +1,80 @@
+"""The follower's node graphs as lists of NodeSpec: what each launcher script starts.
+
+Every node gets the shared robot description (follower_bringup/config/robot.yaml) first and its
+own package's parameter file after it, so node files may refine but the geometry is one file.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from follower_bringup.process_launcher import NodeSpec, config_file, package_share
+
+# (package, executable, parameter file) of the nodes that are the same on robot and simulator.
+PROCESSING_NODES = [
+    ('follower_drivers', 'odometry', 'odometry.yaml'),
+    ('follower_perception', 'ball_detector', 'ball_detector.yaml'),
+    ('follower_planner', 'planner', 'planner.yaml'),
+    ('follower_control', 'pi_controller', 'pi_controller.yaml'),
+]
+# The hardware drivers; in simulation sim_world hosts mock versions of them in one process.
+DRIVER_NODES = [
+    ('follower_drivers', 'camera', 'camera.yaml'),
+    ('follower_drivers', 'ultrasonic', 'ultrasonic.yaml'),
+    ('follower_drivers', 'motor_driver', 'motor_driver.yaml'),
+]
+ALL_NODES = {exe: (pkg, exe, cfg) for pkg, exe, cfg in PROCESSING_NODES + DRIVER_NODES}
+ALL_NODES['sim_world'] = ('follower_drivers', 'sim_world', 'sim_world.yaml')
+
+
+def robot_yaml() -> Path:
+    return config_file('follower_bringup', 'robot.yaml')
+
+
+def node_spec(executable: str, *, sim_time: bool, params: dict[str, Any] | None = None,
+              extra_param_files: list[Path] | None = None) -> NodeSpec:
+    """NodeSpec of one of the follower's nodes with the robot description and its own YAML."""
+    if executable not in ALL_NODES:
+        raise KeyError(f'unknown node {executable!r}; known: {sorted(ALL_NODES)}')
+    package, exe, cfg = ALL_NODES[executable]
+    files = [robot_yaml(), config_file(package, cfg)] + list(extra_param_files or [])
+    merged = {'use_sim_time': True} if sim_time else {}
+    merged.update(params or {})
+    return NodeSpec(package=package, executable=exe, param_files=files, params=merged)
+
+
+def sim_graph(scenario: str, *, real_time_factor: float = 1.0, seed: int = -1,
+              model_path: str = '', summary_file: str = '', video_file: str = '',
+              planner_params: dict[str, Any] | None = None) -> list[NodeSpec]:
+    """The full graph on the simulated world: sim_world (with the mock drivers) + processing."""
+    drivers_config = package_share('follower_drivers') / 'config'
+    mock_driver_files = [drivers_config / cfg for _, _, cfg in DRIVER_NODES
+                         if (drivers_config / cfg).is_file()]
+    world_params: dict[str, Any] = {'scenario': scenario, 'real_time_factor': real_time_factor,
+                                    'seed': seed, 'exit_at_end': True}
+    if summary_file:
+        world_params['summary_file'] = summary_file
+    if video_file:
+        world_params['record_video'] = video_file
+    world = node_spec('sim_world', sim_time=False, params=world_params,
+                      extra_param_files=mock_driver_files)
+    world.ends_launch = True
+    planner = dict(planner_params or {})
+    if model_path:
+        planner['model_path'] = model_path
+    specs = [world]
+    for _, exe, _ in PROCESSING_NODES:
+        specs.append(node_spec(exe, sim_time=True, params=planner if exe == 'planner' else None))
+    return specs
+
+
+def robot_graph(*, camera_device: str = '', model_path: str = '') -> list[NodeSpec]:
+    """The full graph on the real drivers (camera, sonars, motors)."""
+    specs = []
+    for _, exe, _ in DRIVER_NODES:
+        params = {'device': camera_device} if exe == 'camera' and camera_device else None
+        specs.append(node_spec(exe, sim_time=False, params=params))
+    for _, exe, _ in PROCESSING_NODES:
+        params = {'model_path': model_path} if exe == 'planner' and model_path else None
+        specs.append(node_spec(exe, sim_time=False, params=params))
+    return specs

@@ -1,0 +1,204 @@
+"""Start a node graph as separate processes: the stand-in for launch files.
+
+ros2 launch and launch_ros are not available from the PyPI wheels, so this small supervisor does
+what a launch file would: start each node's executable with its parameter files, forward every
+line it prints prefixed with the node name, and stop every process it started when the user
+presses Ctrl-C or when one of them dies. No process outlives the launcher: children run in their
+own session (so a terminal's Ctrl-C reaches them only through the launcher, in order) and ask
+the kernel to send them SIGTERM if the launcher itself is killed (PR_SET_PDEATHSIG).
+
+Exit status: 0 when a node marked ``ends_launch`` finished with status 0 (a simulated scenario
+ran to its end), 130 after Ctrl-C / SIGTERM, 1 when a node died or could not be started.
+"""
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any, TextIO
+
+EXIT_OK = 0
+EXIT_NODE_FAILED = 1
+EXIT_INTERRUPTED = 130
+
+_PR_SET_PDEATHSIG = 1
+
+
+@dataclasses.dataclass
+class NodeSpec:
+    """One node process: which executable, with which parameters."""
+
+    package: str
+    executable: str
+    name: str = ''   # the label of its log lines; the node names are the executables' own
+    param_files: list[Path] = dataclasses.field(default_factory=list)
+    params: dict[str, Any] = dataclasses.field(default_factory=dict)
+    extra_args: list[str] = dataclasses.field(default_factory=list)
+    ends_launch: bool = False   # its clean exit ends the whole launch (e.g. sim_world at the end)
+
+    def __post_init__(self) -> None:
+        if not self.name:
+            self.name = self.executable
+
+
+def package_prefix(package: str) -> Path:
+    """Install prefix of a package, found through ament_index (AMENT_PREFIX_PATH)."""
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        return Path(get_package_prefix(package))
+    except PackageNotFoundError as error:
+        raise LaunchError(f'package {package!r} not found on AMENT_PREFIX_PATH: build the '
+                          'workspace and source scripts/env.sh (or install/setup.bash)') from error
+
+
+def package_share(package: str) -> Path:
+    """Share directory of a package (its config/ and models/)."""
+    return package_prefix(package) / 'share' / package
+
+
+def config_file(package: str, file_name: str) -> Path:
+    """An installed parameter file of a package; LaunchError if it is missing."""
+    path = package_share(package) / 'config' / file_name
+    if not path.is_file():
+        raise LaunchError(f'parameter file {path} not found')
+    return path
+
+
+class LaunchError(RuntimeError):
+    """A launch could not be set up (missing package, executable or file)."""
+
+
+def _literal(value: Any) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    return str(value)
+
+
+def command_line(spec: NodeSpec) -> list[str]:
+    """The argv that starts a node: lib/<package>/<executable> --ros-args ..."""
+    executable = package_prefix(spec.package) / 'lib' / spec.package / spec.executable
+    if not os.access(executable, os.X_OK):
+        raise LaunchError(f'executable {executable} not found (is {spec.package} built?)')
+    # No __node remap: in a process that hosts several nodes (sim_world) it would rename all.
+    argv = [str(executable), '--ros-args']
+    for path in spec.param_files:
+        argv += ['--params-file', str(path)]
+    for key, value in spec.params.items():
+        argv += ['-p', f'{key}:={_literal(value)}']
+    return argv + spec.extra_args
+
+
+def _die_with_parent() -> None:
+    """Runs in the child before exec: SIGTERM when the launcher dies; own session."""
+    os.setsid()
+    try:
+        libc = ctypes.CDLL('libc.so.6', use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except OSError:
+        pass
+
+
+class Launcher:
+    """Supervise a set of node processes (see the module docstring)."""
+
+    def __init__(self, specs: list[NodeSpec], *, out: TextIO = sys.stdout,
+                 stop_timeout: float = 10.0) -> None:
+        names = [spec.name for spec in specs]
+        if len(set(names)) != len(names):
+            raise LaunchError(f'node names must be unique, got {names}')
+        self.specs = specs
+        self.out = out
+        self.stop_timeout = stop_timeout
+        self.processes: dict[str, subprocess.Popen] = {}
+        self._threads: list[threading.Thread] = []
+        self._print_lock = threading.Lock()
+        self._stop_requested = threading.Event()
+
+    def say(self, text: str) -> None:
+        with self._print_lock:
+            print(f'[launcher] {text}', file=self.out, flush=True)
+
+    def _forward(self, name: str, stream) -> None:
+        for raw in iter(stream.readline, b''):
+            line = raw.decode('utf-8', errors='replace').rstrip('\n')
+            with self._print_lock:
+                print(f'[{name}] {line}', file=self.out, flush=True)
+        stream.close()
+
+    def start(self) -> None:
+        argvs = [(spec, command_line(spec)) for spec in self.specs]   # fail before starting any
+        env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0')
+        for spec, argv in argvs:
+            process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                       stdin=subprocess.DEVNULL, env=env,
+                                       preexec_fn=_die_with_parent)
+            self.processes[spec.name] = process
+            thread = threading.Thread(target=self._forward, args=(spec.name, process.stdout),
+                                      daemon=True)
+            thread.start()
+            self._threads.append(thread)
+            self.say(f'started {spec.name} (pid {process.pid}): {spec.package}/{spec.executable}')
+
+    def request_stop(self, *_: Any) -> None:
+        """Signal handler: ask run() to stop everything."""
+        self._stop_requested.set()
+
+    def stop_all(self) -> None:
+        """SIGINT every live process (like Ctrl-C), then SIGTERM, then SIGKILL."""
+        for escalation in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            alive = {n: p for n, p in self.processes.items() if p.poll() is None}
+            if not alive:
+                break
+            for process in alive.values():
+                try:
+                    os.killpg(process.pid, escalation)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + self.stop_timeout
+            while time.monotonic() < deadline and any(p.poll() is None for p in alive.values()):
+                time.sleep(0.05)
+            still = [n for n, p in alive.items() if p.poll() is None]
+            if still and escalation != signal.SIGKILL:
+                self.say(f'{", ".join(still)} still running after '
+                         f'{signal.Signals(escalation).name}; escalating')
+        for thread in self._threads:
+            thread.join(timeout=2.0)
+
+    def run(self) -> int:
+        """Start the graph, wait for the end, stop everything; return the exit status."""
+        previous = {sig: signal.signal(sig, self.request_stop)
+                    for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            try:
+                self.start()
+            except (LaunchError, OSError) as error:
+                self.say(f'cannot start: {error}')
+                self.stop_all()
+                return EXIT_NODE_FAILED
+            status = self._wait()
+            self.stop_all()
+            return status
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    def _wait(self) -> int:
+        ends_launch = {spec.name for spec in self.specs if spec.ends_launch}
+        while not self._stop_requested.wait(0.1):
+            for name, process in self.processes.items():
+                code = process.poll()
+                if code is None:
+                    continue
+                if name in ends_launch and code == 0:
+                    self.say(f'{name} finished; stopping the other nodes')
+                    return EXIT_OK
+                self.say(f'{name} exited with status {code}; stopping the other nodes')
+                return EXIT_NODE_FAILED
+        self.say('interrupted; stopping all nodes')
+        return EXIT_INTERRUPTED
