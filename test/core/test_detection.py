@@ -1,0 +1,203 @@
+"""Tests of follower_core.detection (paper section 3.2, Fig. 2) on generated frames."""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from follower_core.detection import Ball, BallDetector, DetectorParams, annotate, color_mask
+
+WIDTH, HEIGHT = 320, 240
+BALL_BGR = (0, 220, 240)  # the simulator's yellow
+
+
+def background(seed: int = 0, brightness: float = 1.0) -> np.ndarray:
+    """Grey-brown gradient with a checker texture and sensor noise."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:HEIGHT, 0:WIDTH].astype(np.float32)
+    base = 90 + 60 * xx / WIDTH + 30 * yy / HEIGHT
+    checker = 15 * (((xx // 16) + (yy // 16)) % 2)
+    frame = np.stack([base * 0.8 + checker, base * 0.9 + checker, base + checker], axis=2)
+    frame += rng.normal(0, 6, frame.shape)
+    return np.clip(frame * brightness, 0, 255).astype(np.uint8)
+
+
+def draw_ball(frame: np.ndarray, x: float, y: float, radius: float,
+              bgr: tuple[int, int, int] = BALL_BGR, brightness: float = 1.0) -> np.ndarray:
+    """Shaded disc (brighter upper left, darker rim), anti-aliased edge, like a lit ball."""
+    yy, xx = np.mgrid[0:HEIGHT, 0:WIDTH].astype(np.float32)
+    dist = np.sqrt((xx - x) ** 2 + (yy - y) ** 2)
+    alpha = np.clip(radius + 0.5 - dist, 0.0, 1.0)[..., None]
+    light = np.sqrt((xx - (x - 0.3 * radius)) ** 2 + (yy - (y - 0.3 * radius)) ** 2)
+    shade = np.clip(1.0 - 0.45 * light / max(radius, 1.0), 0.5, 1.0)[..., None]
+    colour = np.array(bgr, np.float32) * shade * brightness
+    out = frame.astype(np.float32) * (1 - alpha) + colour * alpha
+    return np.clip(out, 0, 255).astype(np.uint8)
+
+
+def scene(x: float, y: float, radius: float, seed: int = 0, brightness: float = 1.0,
+          distractors: bool = False) -> np.ndarray:
+    frame = background(seed, brightness)
+    if distractors:
+        frame = add_distractors(frame, avoid=(x, y, radius))
+    return draw_ball(frame, x, y, radius, brightness=brightness)
+
+
+DISTRACTORS = [  # (x, y, r, BGR): red, green, blue, orange-ish, and a large non-yellow circle
+    (40, 40, 18, (0, 0, 220)), (280, 40, 16, (0, 200, 0)), (40, 200, 14, (220, 60, 0)),
+    (280, 200, 17, (0, 128, 255)), (160, 60, 45, (200, 60, 200))]
+
+
+def add_distractors(frame: np.ndarray, avoid: tuple[float, float, float] | None = None
+                    ) -> np.ndarray:
+    for x, y, r, bgr in DISTRACTORS:
+        if avoid is not None and np.hypot(x - avoid[0], y - avoid[1]) < r + avoid[2] + 4:
+            continue
+        frame = draw_ball(frame, x, y, r, bgr)
+    return frame
+
+
+@pytest.fixture(scope='module')
+def detector() -> BallDetector:
+    return BallDetector(DetectorParams())
+
+
+def assert_ball(ball: Ball | None, x: float, y: float, radius: float) -> None:
+    assert ball is not None, f'ball at ({x}, {y}) r={radius} not detected'
+    assert abs(ball.x - x) <= 2.0, f'x_angle {ball.x:.1f}, true {x}'
+    assert abs(ball.y - y) <= 2.0, f'y {ball.y:.1f}, true {y}'
+    assert abs(ball.radius - radius) <= 0.1 * radius, \
+        f'radius {ball.radius:.2f}, true {radius}'
+
+
+POSITIONS = [(160, 120), (30, 120), (290, 120), (160, 25), (160, 215), (25, 25), (295, 25),
+             (25, 215), (295, 215), (90, 140), (210, 100)]
+
+
+@pytest.mark.parametrize('x, y', POSITIONS)
+def test_ball_found_across_the_frame(detector: BallDetector, x: int, y: int) -> None:
+    assert_ball(detector.detect(scene(x, y, 15, seed=x + y)), x, y, 15)
+
+
+@pytest.mark.parametrize('radius', [6, 8, 12, 20, 30, 45, 60])
+def test_ball_sizes(detector: BallDetector, radius: int) -> None:
+    x, y = 150 + radius % 7, 118
+    assert_ball(detector.detect(scene(x, y, radius, seed=radius)), x, y, radius)
+
+
+@pytest.mark.parametrize('brightness', [0.45, 0.7, 1.25])
+def test_brightness_changes(detector: BallDetector, brightness: float) -> None:
+    frame = scene(200, 90, 18, seed=3, brightness=brightness)
+    assert_ball(detector.detect(frame), 200, 90, 18)
+
+
+@pytest.mark.parametrize('x, y, radius', [(100, 120, 12), (160, 150, 22), (230, 110, 35)])
+def test_ball_among_distractors(detector: BallDetector, x: int, y: int, radius: int) -> None:
+    frame = scene(x, y, radius, seed=7, distractors=True)
+    assert_ball(detector.detect(frame), x, y, radius)
+
+
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_no_false_ball(detector: BallDetector, seed: int) -> None:
+    assert detector.detect(background(seed)) is None
+    assert detector.detect(add_distractors(background(seed))) is None
+
+
+@pytest.mark.parametrize('x, y, radius', [(-8, 120, 20), (330, 100, 25), (160, -6, 18),
+                                          (150, 250, 22)])
+def test_ball_cut_by_frame_edge(detector: BallDetector, x: int, y: int, radius: int) -> None:
+    ball = detector.detect(scene(x, y, radius, seed=11))
+    assert ball is not None
+    assert abs(ball.x - np.clip(x, 0, WIDTH)) <= 0.6 * radius
+    assert 0 <= ball.x <= WIDTH
+
+
+def test_ball_picked_over_larger_yellow_square(detector: BallDetector) -> None:
+    frame = background(5)
+    cv2.rectangle(frame, (180, 60), (280, 160), BALL_BGR, -1)
+    frame = draw_ball(frame, 80, 150, 16)
+    assert_ball(detector.detect(frame), 80, 150, 16)
+
+
+def test_yellow_square_alone_is_not_a_ball(detector: BallDetector) -> None:
+    frame = background(6)
+    cv2.rectangle(frame, (110, 70), (190, 150), BALL_BGR, -1)
+    assert detector.detect(frame) is None
+
+
+@pytest.mark.parametrize('radius, close', [(18, False), (22, False), (27, True), (34, True)])
+def test_close_flag_either_side_of_threshold(detector: BallDetector, radius: int,
+                                             close: bool) -> None:
+    ball = detector.detect(scene(160, 120, radius, seed=radius))
+    assert ball is not None and ball.close is close
+
+
+def test_close_threshold_is_a_parameter() -> None:
+    frame = scene(160, 120, 18)
+    assert BallDetector(DetectorParams(close_radius_px=24)).detect(frame).close is False
+    assert BallDetector(DetectorParams(close_radius_px=12)).detect(frame).close is True
+
+
+def test_other_frame_size_is_resized_to_320x240(detector: BallDetector) -> None:
+    frame = cv2.resize(scene(240, 120, 20), (640, 480), interpolation=cv2.INTER_LINEAR)
+    assert_ball(detector.detect(frame), 240, 120, 20)
+
+
+def test_wrapping_hue_band_finds_a_red_ball() -> None:
+    red = DetectorParams(h_min=170, h_max=10)
+    frame = draw_ball(background(2), 120, 100, 20, bgr=(20, 20, 220))
+    assert_ball(BallDetector(red).detect(frame), 120, 100, 20)
+    assert BallDetector().detect(frame) is None
+    assert color_mask(frame, red)[100, 120] == 255
+
+
+@pytest.mark.parametrize('bad', [np.zeros((240, 320), np.uint8),
+                                 np.zeros((240, 320, 3), np.float32),
+                                 np.zeros((240, 320, 4), np.uint8), [[0, 0, 0]]])
+def test_malformed_frame_raises(detector: BallDetector, bad: object) -> None:
+    with pytest.raises(ValueError, match='frame'):
+        detector.detect(bad)
+
+
+@pytest.mark.parametrize('kwargs', [{'h_min': 180}, {'s_min': 200, 's_max': 100},
+                                    {'median_ksize': 4}, {'min_radius': 50, 'max_radius': 10},
+                                    {'min_fill': 1.5}, {'hough_dp': 0.5}, {'v_max': 2.5}])
+def test_invalid_params_rejected(kwargs: dict) -> None:
+    with pytest.raises(ValueError, match=next(iter(kwargs))):
+        DetectorParams(**kwargs)
+
+
+def test_params_dict_round_trip() -> None:
+    params = DetectorParams(h_min=20, close_radius_px=30.0)
+    assert DetectorParams.from_dict(params.to_dict()) == params
+    assert DetectorParams.from_dict({'h_min': 21.0, 'close_radius_px': 20}).h_min == 21
+    with pytest.raises(ValueError, match='no_such'):
+        DetectorParams.from_dict({'no_such': 1})
+
+
+def _ring_colours(image: np.ndarray, ball: Ball) -> np.ndarray:
+    angles = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    xs = np.round(ball.x + ball.radius * np.cos(angles)).astype(int)
+    ys = np.round(ball.y + ball.radius * np.sin(angles)).astype(int)
+    return image[ys, xs].astype(int)
+
+
+@pytest.mark.parametrize('radius, colour', [(30, (0, 0, 255)), (15, (0, 255, 0))])
+def test_annotation_red_when_close_green_when_far(detector: BallDetector, radius: int,
+                                                  colour: tuple[int, int, int]) -> None:
+    frame = scene(140, 120, radius)
+    ball = detector.detect(frame)
+    image = annotate(frame, ball, detector.params)
+    ring = _ring_colours(image, ball)
+    matches = np.all(np.abs(ring - np.array(colour)) <= 10, axis=1)
+    assert matches.mean() > 0.9
+    assert np.array_equal(frame, scene(140, 120, radius)), 'annotate must not modify its input'
+    text_area = image[100:140, 140 + radius + 2:WIDTH]
+    assert np.any(np.all(np.abs(text_area.astype(int) - colour) <= 60, axis=2)), 'no x_angle text'
+
+
+def test_annotation_says_no_ball() -> None:
+    frame = background(1)
+    image = annotate(frame, None, DetectorParams())
+    assert np.any(np.all(image[5:25, 5:100] >= 240, axis=2))
+    assert image.shape == (HEIGHT, WIDTH, 3)
