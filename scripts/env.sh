@@ -12,6 +12,10 @@ if [ -f "$_follower_root/install/local_setup.bash" ]; then
   # shellcheck disable=SC1091
   COLCON_CURRENT_PREFIX="$_follower_root/install" source "$_follower_root/install/local_setup.bash"
 fi
+# No ros2cli on PyPI: without a real `ros2`, put the project's stand-in (tools/ros2lite) on PATH.
+if ! command -v ros2 >/dev/null 2>&1; then
+  export PATH="$_follower_root/scripts/bin:$PATH"
+fi
 # Keep DDS discovery on this machine unless the user asks otherwise.
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
 export FOLLOWER_ROOT="$_follower_root"
