@@ -1,0 +1,144 @@
+"""Wheel-encoder odometry (paper section 4, eqs. 15-21), with the wrap of the tick counter.
+
+Per update, from the tick increments of the two wheels:
+
+    D_l = 2 pi R dtick_l / N,  D_r = 2 pi R dtick_r / N      (eqs. 15-17)
+    D_c = (D_r + D_l) / 2                                    (eq. 18)
+    da  = (D_r - D_l) / L,     a_new = a_old + da            (eq. 21)
+
+The position update of eqs. 19-20 is a forward-Euler step that uses the *old* heading for the
+whole interval, so a robot driving an arc is always placed on the outside of the arc; eq. 20 is
+also misprinted as ``y_new = y_old * D_c * sin a`` (a product; the sum is meant). Here the
+position is integrated along the exact circular arc that the wheels drive when their speeds are
+constant over the interval (the standard exact integration, as in ros2_controllers'
+diff_drive_controller odometry):
+
+    x_new = x_old + D_c / da * (sin(a_old + da) - sin(a_old))
+    y_new = y_old - D_c / da * (cos(a_old + da) - cos(a_old))
+
+which for da -> 0 becomes the midpoint rule x += D_c cos(a_old + da / 2),
+y += D_c sin(a_old + da / 2) (used below a tiny |da| where the arc form loses precision). It
+is exact for every piecewise-constant wheel speed, where eq. 19 has an error per step of order
+D_c * da / 2.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+# Below this heading change (rad) the arc formula divides by nearly zero; the midpoint rule
+# agrees with it to O(da**2 * D_c), far below a tick there.
+_SMALL_ANGLE = 1e-6
+
+
+@dataclasses.dataclass(frozen=True)
+class OdometryState:
+    """Pose in the odom frame and measured body twist (REP 103/105: m, rad, m/s, rad/s)."""
+
+    x: float
+    y: float
+    theta: float
+    v: float
+    omega: float
+
+
+def wrap_angle(angle: float) -> float:
+    """Wrap an angle to (-pi, pi] (eq. 21 accumulates without bound)."""
+    wrapped = math.remainder(angle, 2.0 * math.pi)   # in [-pi, pi]
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+def _as_tick(value: float, name: str) -> int:
+    if not math.isfinite(value):
+        raise ValueError(f'{name} encoder counter must be finite, got {value!r}')
+    as_int = round(value)
+    if abs(value - as_int) > 1e-6:
+        raise ValueError(f'{name} encoder counter must be a whole number of ticks, '
+                         f'got {value!r}')
+    return int(as_int)
+
+
+def tick_delta(new: float, old: float, counter_bits: int) -> int:
+    """Signed tick increment new - old of a counter that wraps at 2**counter_bits.
+
+    Returns the shortest signed difference modulo 2**bits, in [-2**(bits-1), 2**(bits-1)), so
+    a counter going 65535 -> 2 (16 bits) is +3 ticks and 2 -> 65535 is -3. Correct as long as
+    a wheel turns less than half the counter range between two readings. Raises ValueError
+    for a non-finite or fractional counter value.
+    """
+    if not 2 <= int(counter_bits) <= 63:
+        raise ValueError(f'counter_bits must be in 2..63, got {counter_bits!r}')
+    modulus = 1 << int(counter_bits)
+    difference = (_as_tick(new, 'new') - _as_tick(old, 'old')) % modulus
+    return difference - modulus if difference >= modulus // 2 else difference
+
+
+class EncoderOdometry:
+    """Integrate the pose of a differential-drive robot from raw encoder counters (eqs. 15-21)."""
+
+    def __init__(self, wheel_radius: float, wheel_separation: float,
+                 ticks_per_revolution: int, counter_bits: int) -> None:
+        for name, value in (('wheel_radius', wheel_radius),
+                            ('wheel_separation', wheel_separation)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f'{name} must be a positive finite number, got {value!r}')
+        if int(ticks_per_revolution) != ticks_per_revolution or ticks_per_revolution <= 0:
+            raise ValueError('ticks_per_revolution must be a positive integer, '
+                             f'got {ticks_per_revolution!r}')
+        if not 2 <= int(counter_bits) <= 63:
+            raise ValueError(f'counter_bits must be in 2..63, got {counter_bits!r}')
+        self.wheel_separation = float(wheel_separation)
+        self.counter_bits = int(counter_bits)
+        # Eqs. 16-17: metres of rim travel per tick.
+        self.metres_per_tick = 2.0 * math.pi * float(wheel_radius) / int(ticks_per_revolution)
+        self._last_ticks: tuple[int, int] | None = None
+        self._state = OdometryState(0.0, 0.0, 0.0, 0.0, 0.0)
+
+    @property
+    def state(self) -> OdometryState:
+        """The latest pose and twist."""
+        return self._state
+
+    def reset(self, x: float = 0.0, y: float = 0.0, theta: float = 0.0) -> None:
+        """Set the pose (twist zeroed); the latched counters are kept, so no jump follows."""
+        for name, value in (('x', x), ('y', y), ('theta', theta)):
+            if not math.isfinite(value):
+                raise ValueError(f'reset {name} must be finite, got {value!r}')
+        self._state = OdometryState(float(x), float(y), wrap_angle(float(theta)), 0.0, 0.0)
+
+    def update(self, left_ticks: float, right_ticks: float, dt: float) -> OdometryState:
+        """Advance with new raw counter readings taken dt seconds after the previous ones.
+
+        The first call only latches the counters (the pose is unchanged, twist zero). When dt
+        is not a positive finite number (a repeated or reordered stamp), the distance is still
+        integrated into the pose but the twist keeps its previous value: there is nothing to
+        divide by. Raises ValueError for non-finite or fractional counters (the state is left
+        untouched).
+        """
+        ticks = (_as_tick(left_ticks, 'left'), _as_tick(right_ticks, 'right'))
+        if self._last_ticks is None:
+            self._last_ticks = ticks
+            return self._state
+        d_left = self.metres_per_tick * tick_delta(ticks[0], self._last_ticks[0],
+                                                   self.counter_bits)     # eq. 16
+        d_right = self.metres_per_tick * tick_delta(ticks[1], self._last_ticks[1],
+                                                    self.counter_bits)    # eq. 17
+        self._last_ticks = ticks
+        d_centre = (d_right + d_left) / 2.0                                 # eq. 18
+        d_theta = (d_right - d_left) / self.wheel_separation                # eq. 21
+        old = self._state
+        if abs(d_theta) < _SMALL_ANGLE:
+            heading = old.theta + d_theta / 2.0
+            x = old.x + d_centre * math.cos(heading)            # eq. 19, midpoint heading
+            y = old.y + d_centre * math.sin(heading)            # eq. 20, typo fixed
+        else:
+            radius = d_centre / d_theta
+            x = old.x + radius * (math.sin(old.theta + d_theta) - math.sin(old.theta))
+            y = old.y - radius * (math.cos(old.theta + d_theta) - math.cos(old.theta))
+        if math.isfinite(dt) and dt > 0.0:
+            v = d_centre / dt
+            omega = d_theta / dt
+        else:
+            v, omega = old.v, old.omega
+        self._state = OdometryState(x, y, wrap_angle(old.theta + d_theta), v, omega)
+        return self._state

@@ -1,0 +1,269 @@
+"""Digital PI velocity control (paper section 3.4, eqs. 5-9) and step-response metrics (5.5).
+
+    u_v     = kp_v e_v + ki_v integral(e_v)        e_v = v_desired - v_actual         (eq. 5)
+    u_omega = kp_w e_w + ki_w integral(e_w)        e_w = omega_desired - omega_actual (eq. 7)
+    v_c     = v_actual + u_v                                                         (eq. 8)
+    omega_c = omega_actual + u_omega                                                 (eq. 9)
+
+Because of eqs. 8-9 the controller commands a *change* of speed: with a motor that follows its
+set-point through a first-order lag (time constant tau), d v_actual / dt = u_v / tau, so the
+plant seen by the PI law is an integrator and the proportional term alone already removes a
+constant error. The integral term removes the error that is left when the motors do not quite
+reach their set-point (load, battery sag, a gain error); on an ideal motor any integral action
+gives a small, slow overshoot (the error integral of a type-2 loop must vanish), which is why
+the default ki is small relative to kp (docs/control.md).
+
+The default gains below must equal ``follower_control/config/pi_controller.yaml``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+# Defaults shared with follower_control/config/pi_controller.yaml (a test checks they match).
+DEFAULT_KP_V = 1.5
+DEFAULT_KI_V = 0.15
+DEFAULT_KP_OMEGA = 1.5
+DEFAULT_KI_OMEGA = 0.15
+DEFAULT_MAX_CORRECTION_V = 2.0        # m/s, |u_v| limit
+DEFAULT_MAX_CORRECTION_OMEGA = 8.0    # rad/s, |u_omega| limit
+DEFAULT_MAX_INTEGRAL_V = 0.5          # m/s, |ki_v * integral(e_v)| limit
+DEFAULT_MAX_INTEGRAL_OMEGA = 2.0      # rad/s, |ki_omega * integral(e_omega)| limit
+
+
+def _clamp(value: float, low: float, high: float) -> float:
+    return min(max(value, low), high)
+
+
+class PIController:
+    """Eqs. 5 and 7: u = kp e + ki integral(e), with output clamp and anti-windup.
+
+    The integral is stored as the integral *term* ki * integral(e) (in output units) and is
+    clamped to [integral_min, integral_max], as control_toolbox's i_clamp does; changing ki
+    therefore never makes the output jump. Anti-windup is conditional integration: a step that
+    would push an already saturated output further into saturation is not integrated, so the
+    integral does not grow while the output is clamped and the release does not overshoot.
+    """
+
+    def __init__(self, kp: float, ki: float, output_min: float = -math.inf,
+                 output_max: float = math.inf, integral_min: float = -math.inf,
+                 integral_max: float = math.inf) -> None:
+        for name, value in (('kp', kp), ('ki', ki)):
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ValueError(f'{name} must be a finite number >= 0, got {value!r}')
+        for name, low, high in (('output', output_min, output_max),
+                                ('integral', integral_min, integral_max)):
+            if math.isnan(low) or math.isnan(high) or low > high:
+                raise ValueError(f'{name}_min ({low!r}) must be <= {name}_max ({high!r})')
+        self.kp = float(kp)
+        self.ki = float(ki)
+        self.output_min = float(output_min)
+        self.output_max = float(output_max)
+        self.integral_min = float(integral_min)
+        self.integral_max = float(integral_max)
+        self._integral_term = 0.0
+
+    @property
+    def integral_term(self) -> float:
+        """The current ki * integral(e), in output units."""
+        return self._integral_term
+
+    def reset(self) -> None:
+        """Forget the accumulated integral (e.g. after a stop or a stale input)."""
+        self._integral_term = 0.0
+
+    def compute_command(self, error: float, dt: float, *, output_min: float | None = None,
+                        output_max: float | None = None) -> float:
+        """Return u for this error after dt seconds; integrate with the rectangle rule.
+
+        output_min/output_max narrow the constructor's limits for this call only (used by
+        VelocityPIController, whose limit on v_c = v_actual + u moves with v_actual). If dt is
+        not a positive finite number the integral is not advanced and the proportional part
+        alone is returned (clamped); a non-finite error returns 0.0 (no correction) and does
+        not integrate.
+        """
+        low, high = self.output_min, self.output_max
+        if output_min is not None:     # narrowed into the constructor's window, never wider
+            low = _clamp(output_min, self.output_min, self.output_max)
+        if output_max is not None:
+            high = _clamp(output_max, self.output_min, self.output_max)
+        high = max(low, high)
+        if not math.isfinite(error):
+            return 0.0
+        proportional = self.kp * error
+        if not (math.isfinite(dt) and dt > 0.0):
+            return _clamp(proportional, low, high)
+        candidate = _clamp(self._integral_term + self.ki * error * dt,
+                           self.integral_min, self.integral_max)
+        unclamped = proportional + candidate
+        pushes_high = unclamped > high and candidate > self._integral_term
+        pushes_low = unclamped < low and candidate < self._integral_term
+        if not (pushes_high or pushes_low):
+            self._integral_term = candidate
+        return _clamp(proportional + self._integral_term, low, high)
+
+
+class VelocityPIController:
+    """Eqs. 5-9 for v and omega: returns the controlled twist (v_c, omega_c).
+
+    v_c and omega_c are clamped to +-max_linear_speed and +-max_angular_speed (section 5.4);
+    the PI outputs see that clamp as their saturation, so the anti-windup acts on it too.
+    """
+
+    def __init__(self, kp_v: float = DEFAULT_KP_V, ki_v: float = DEFAULT_KI_V,
+                 kp_omega: float = DEFAULT_KP_OMEGA, ki_omega: float = DEFAULT_KI_OMEGA,
+                 max_linear_speed: float = 1.0, max_angular_speed: float = 4.0,
+                 max_correction_v: float = DEFAULT_MAX_CORRECTION_V,
+                 max_correction_omega: float = DEFAULT_MAX_CORRECTION_OMEGA,
+                 max_integral_v: float = DEFAULT_MAX_INTEGRAL_V,
+                 max_integral_omega: float = DEFAULT_MAX_INTEGRAL_OMEGA) -> None:
+        for name, value in (('max_linear_speed', max_linear_speed),
+                            ('max_angular_speed', max_angular_speed),
+                            ('max_correction_v', max_correction_v),
+                            ('max_correction_omega', max_correction_omega),
+                            ('max_integral_v', max_integral_v),
+                            ('max_integral_omega', max_integral_omega)):
+            if not value > 0.0:
+                raise ValueError(f'{name} must be > 0, got {value!r}')
+        self.max_linear_speed = float(max_linear_speed)
+        self.max_angular_speed = float(max_angular_speed)
+        self.v_loop = PIController(kp_v, ki_v, -max_correction_v, max_correction_v,
+                                   -max_integral_v, max_integral_v)
+        self.omega_loop = PIController(kp_omega, ki_omega, -max_correction_omega,
+                                       max_correction_omega, -max_integral_omega,
+                                       max_integral_omega)
+
+    def reset(self) -> None:
+        """Reset both integrators."""
+        self.v_loop.reset()
+        self.omega_loop.reset()
+
+    def update(self, v_desired: float, omega_desired: float, v_actual: float,
+               omega_actual: float, dt: float) -> tuple[float, float]:
+        """Eqs. 5-9: the controlled (v_c, omega_c) in m/s and rad/s.
+
+        A non-finite input returns (0.0, 0.0), a stop, and resets the integrators: without a
+        valid set-point or measurement there is nothing safe to correct towards.
+        """
+        if not all(math.isfinite(value)
+                   for value in (v_desired, omega_desired, v_actual, omega_actual)):
+            self.reset()
+            return 0.0, 0.0
+        v_desired = _clamp(v_desired, -self.max_linear_speed, self.max_linear_speed)
+        omega_desired = _clamp(omega_desired, -self.max_angular_speed, self.max_angular_speed)
+        u_v = self.v_loop.compute_command(                                       # eq. 5
+            v_desired - v_actual, dt,
+            output_min=-self.max_linear_speed - v_actual,
+            output_max=self.max_linear_speed - v_actual)
+        u_omega = self.omega_loop.compute_command(                               # eq. 7
+            omega_desired - omega_actual, dt,
+            output_min=-self.max_angular_speed - omega_actual,
+            output_max=self.max_angular_speed - omega_actual)
+        v_c = _clamp(v_actual + u_v, -self.max_linear_speed, self.max_linear_speed)   # eq. 8
+        omega_c = _clamp(omega_actual + u_omega, -self.max_angular_speed,
+                         self.max_angular_speed)                                   # eq. 9
+        return v_c, omega_c
+
+
+@dataclasses.dataclass(frozen=True)
+class StepMetrics:
+    """Section 5.5's figures of a step response: seconds and percent of the step size."""
+
+    rise_time: float          # 10 % -> 90 % of the step, s (inf if never reached)
+    settling_time: float      # from the step until it stays within the band, s (inf if never)
+    overshoot_percent: float  # peak beyond the target, % of the step (0 if none)
+    steady_state_error: float  # target - last sample, output units
+
+
+def _first_crossing(t: np.ndarray, y: np.ndarray, level: float) -> float:
+    """First time the (increasing-normalised) response reaches level, linearly interpolated."""
+    above = np.nonzero(y >= level)[0]
+    if above.size == 0:
+        return math.inf
+    index = int(above[0])
+    if index == 0:
+        return float(t[0])
+    t0, t1, y0, y1 = t[index - 1], t[index], y[index - 1], y[index]
+    return float(t0 + (level - y0) * (t1 - t0) / (y1 - y0))
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, target: float, initial: float = 0.0,
+                 band: float = 0.02, step_time: float = 0.0) -> StepMetrics:
+    """Rise time (10-90 %), settling time (band, default 2 %) and overshoot of a sampled step.
+
+    The metrics of section 5.5 (rise 0.254 s, settling 0.451 s, no overshoot), relative to
+    the step from initial to target applied at step_time; works for steps down as well.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.shape != y.shape or t.ndim != 1 or t.size < 2:
+        raise ValueError('t and y must be 1-D arrays of the same length (at least 2 samples)')
+    step = target - initial
+    if step == 0.0 or not math.isfinite(step):
+        raise ValueError(f'the step from {initial!r} to {target!r} has no finite size')
+    if not np.all(np.isfinite(y)):
+        raise ValueError('the response contains non-finite samples')
+    normalised = (y - initial) / step        # 0 -> 1 whatever the direction of the step
+    rise = _first_crossing(t, normalised, 0.9) - _first_crossing(t, normalised, 0.1)
+    outside = np.nonzero(np.abs(normalised - 1.0) > band)[0]
+    if outside.size == 0:
+        settling = 0.0
+    elif int(outside[-1]) == t.size - 1:
+        settling = math.inf
+    else:
+        last = int(outside[-1])
+        t0, t1, y0, y1 = t[last], t[last + 1], normalised[last], normalised[last + 1]
+        edge = 1.0 + band if y0 > 1.0 else 1.0 - band
+        settling = float(t0 + (edge - y0) * (t1 - t0) / (y1 - y0)) - step_time
+    overshoot = max(0.0, float(np.max(normalised)) - 1.0) * 100.0
+    return StepMetrics(rise, settling, overshoot, float(target - y[-1]))
+
+
+class FirstOrderMotor:
+    """A wheel-velocity motor model: the speed follows its set-point with time constant tau.
+
+    Exact zero-order-hold discretisation, y += (1 - exp(-dt/tau)) (gain * command - y), the
+    model the simulator's motors use (default tau 0.06 s). gain < 1 models a motor that falls
+    short of its set-point. For tests and benches of eqs. 5-9 (section 5.5).
+    """
+
+    def __init__(self, tau: float, gain: float = 1.0, initial: float = 0.0) -> None:
+        if not (math.isfinite(tau) and tau > 0.0):
+            raise ValueError(f'tau must be a positive finite time constant, got {tau!r}')
+        self.tau = float(tau)
+        self.gain = float(gain)
+        self.speed = float(initial)
+
+    def step(self, command: float, dt: float) -> float:
+        """Advance by dt seconds with the set-point held; return the new speed."""
+        self.speed += (1.0 - math.exp(-dt / self.tau)) * (self.gain * command - self.speed)
+        return self.speed
+
+
+def simulate_velocity_step(target: float, tau: float, duration: float = 1.5,
+                           rate: float = 50.0, which: str = 'v', gain: float = 1.0,
+                           controller: VelocityPIController | None = None,
+                           ) -> tuple[np.ndarray, np.ndarray]:
+    """Sampled step response of the v (or omega) loop of eqs. 5-9 on FirstOrderMotor.
+
+    The controller runs at rate Hz with the measurement taken at each tick; returns (t, y)
+    including the sample at t = 0 before the step.
+    """
+    if which not in ('v', 'omega'):
+        raise ValueError(f"which must be 'v' or 'omega', got {which!r}")
+    controller = controller or VelocityPIController()
+    motor = FirstOrderMotor(tau, gain)
+    dt = 1.0 / rate
+    steps = int(round(duration * rate))
+    times = np.arange(steps + 1) * dt
+    speeds = np.empty(steps + 1)
+    speeds[0] = motor.speed
+    for k in range(steps):
+        if which == 'v':
+            command, _ = controller.update(target, 0.0, motor.speed, 0.0, dt)
+        else:
+            _, command = controller.update(0.0, target, 0.0, motor.speed, dt)
+        speeds[k + 1] = motor.step(command, dt)
+    return times, speeds

@@ -1,0 +1,152 @@
+"""Encoder odometry (eqs. 15-21) against closed-form motions, and across the counter wrap."""
+import math
+
+import numpy as np
+import pytest
+
+from follower_core.odometry import EncoderOdometry, tick_delta, wrap_angle
+
+R, L, N, BITS = 0.0325, 0.099, 192, 16
+TICK = 2 * math.pi * R / N          # metres per tick (eqs. 16-17), about 1.06 mm
+
+
+def drive(odometry, left_angle, right_angle, times, offset=(0, 0), bits=BITS, n=N):
+    """Feed the counters of exact wheel angles (rad) sampled at `times`; return the last state."""
+    modulus = 1 << bits
+    state = None
+    previous = None
+    for t, a_left, a_right in zip(times, left_angle, right_angle):
+        ticks = [(math.floor(a * n / (2 * math.pi)) + o) % modulus
+                 for a, o in zip((a_left, a_right), offset)]
+        state = odometry.update(ticks[0], ticks[1], 0.0 if previous is None else t - previous)
+        previous = t
+    return state
+
+
+def test_tick_delta_wraps_both_directions():
+    assert tick_delta(2, 65533, 16) == 5
+    assert tick_delta(65533, 2, 16) == -5
+    assert tick_delta(1000, 900, 16) == 100
+    assert tick_delta(100.0, 200.0, 16) == -100
+
+
+def test_tick_delta_rejects_garbage():
+    with pytest.raises(ValueError, match='finite'):
+        tick_delta(math.nan, 0, 16)
+    with pytest.raises(ValueError, match='whole number'):
+        tick_delta(1.5, 0, 16)
+
+
+def test_first_update_only_latches_the_counters():
+    odometry = EncoderOdometry(R, L, N, BITS)
+    state = odometry.update(30000, 12, 0.02)
+    assert (state.x, state.y, state.theta, state.v, state.omega) == (0, 0, 0, 0, 0)
+
+
+def test_straight_line():
+    odometry = EncoderOdometry(R, L, N, BITS)
+    times = np.arange(0, 2.0001, 0.02)
+    angle = 0.4 / R * times                     # 0.4 m/s for 2 s: 0.8 m
+    state = drive(odometry, angle, angle, times)
+    assert state.x == pytest.approx(0.8, abs=TICK)
+    assert state.y == pytest.approx(0.0, abs=1e-12)
+    assert state.theta == pytest.approx(0.0, abs=1e-12)
+    assert state.v == pytest.approx(0.4, abs=TICK / 0.02)
+
+
+def test_pure_rotation():
+    odometry = EncoderOdometry(R, L, N, BITS)
+    times = np.arange(0, 1.0001, 0.02)
+    omega = 1.5
+    wheel = omega * L / 2 / R * times          # right forward, left backward
+    state = drive(odometry, -wheel, wheel, times)
+    assert math.hypot(state.x, state.y) < TICK
+    assert state.theta == pytest.approx(1.5, abs=2 * TICK / L)
+    assert state.omega == pytest.approx(omega, abs=2 * TICK / L / 0.02)
+
+
+@pytest.mark.parametrize('bits, n', [(BITS, N), (32, 1 << 16)])
+def test_circle_of_known_radius_matches_the_closed_form(bits, n):
+    radius, v, duration = 0.3, 0.3, 4.0        # omega 1 rad/s: 4 rad of arc
+    omega = v / radius
+    odometry = EncoderOdometry(R, L, n, bits)
+    times = np.arange(0, duration + 1e-9, 0.05)
+    left = (v - omega * L / 2) / R * times
+    right = (v + omega * L / 2) / R * times
+    state = drive(odometry, left, right, times, bits=bits, n=n)
+    theta = omega * duration
+    tick = 2 * math.pi * R / n
+    # Each cumulative wheel distance is off by less than one tick, so the heading by less than
+    # 2 ticks / L at every sample and the position by at most the path length times that.
+    heading_bound = 2 * tick / L
+    assert wrap_angle(state.theta - theta) == pytest.approx(0.0, abs=heading_bound)
+    position_bound = v * duration * heading_bound + 2 * tick
+    assert state.x == pytest.approx(radius * math.sin(theta), abs=position_bound)
+    assert state.y == pytest.approx(radius * (1 - math.cos(theta)), abs=position_bound)
+
+
+def test_exact_arc_beats_the_papers_euler_step_at_a_low_rate():
+    # Eq. 19 with the old heading places the robot outside the arc by about D_c * da / 2 per
+    # step; at 5 Hz on a 0.3 m circle that is centimetres, the exact arc stays on the circle.
+    radius, v, duration, n, bits = 0.3, 0.3, 4.0, 1 << 16, 32
+    omega = v / radius
+    times = np.arange(0, duration + 1e-9, 0.2)
+    left = (v - omega * L / 2) / R * times
+    right = (v + omega * L / 2) / R * times
+    state = drive(EncoderOdometry(R, L, n, bits), left, right, times, bits=bits, n=n)
+    x, y, a = 0.0, 0.0, 0.0
+    for _ in times[1:]:                           # the paper's eqs. 19-21 with eq. 20 fixed
+        x, y, a = x + v * 0.2 * math.cos(a), y + v * 0.2 * math.sin(a), a + omega * 0.2
+    theta = omega * duration
+    truth = (radius * math.sin(theta), radius * (1 - math.cos(theta)))
+    exact_error = math.dist((state.x, state.y), truth)
+    euler_error = math.dist((x, y), truth)
+    assert exact_error < 1e-3
+    assert euler_error > 0.01
+
+
+@pytest.mark.parametrize('offset', [(65500, 65480), (30, 10)])
+def test_counter_wrap_gives_the_same_pose(offset):
+    times = np.arange(0, 2.0001, 0.02)
+    # Forward turn for offsets near the top (crossing 2**16 upwards) and backwards for
+    # offsets near zero (crossing downwards).
+    sign = 1.0 if offset[0] > 1000 else -1.0
+    left = sign * 8.0 * times
+    right = sign * 10.0 * times
+    plain = drive(EncoderOdometry(R, L, N, BITS), left, right, times)
+    wrapped = drive(EncoderOdometry(R, L, N, BITS), left, right, times, offset=offset)
+    assert abs(8.0 * 2.0 * N / (2 * math.pi)) > 100              # really crosses the wrap
+    assert (wrapped.x, wrapped.y, wrapped.theta) == pytest.approx(
+        (plain.x, plain.y, plain.theta), abs=1e-12)
+    assert math.hypot(plain.x, plain.y) > 0.3
+
+
+def test_bad_dt_integrates_distance_but_keeps_the_twist():
+    odometry = EncoderOdometry(R, L, N, BITS)
+    odometry.update(0, 0, 0.0)
+    moving = odometry.update(10, 10, 0.02)
+    for ticks, bad_dt in ((20, 0.0), (30, -0.02), (40, math.nan)):
+        state = odometry.update(ticks, ticks, bad_dt)
+        assert (state.v, state.omega) == (moving.v, moving.omega)
+    assert odometry.state.x == pytest.approx(40 * TICK)
+
+
+def test_non_finite_counter_raises_and_leaves_the_pose():
+    odometry = EncoderOdometry(R, L, N, BITS)
+    odometry.update(0, 0, 0.0)
+    before = odometry.update(50, 50, 0.02)
+    with pytest.raises(ValueError, match='finite'):
+        odometry.update(math.nan, 60, 0.02)
+    assert odometry.update(60, 60, 0.02).x == pytest.approx(before.x + 10 * TICK)
+
+
+def test_heading_is_wrapped_and_reset_sets_the_pose():
+    odometry = EncoderOdometry(R, L, N, BITS)
+    odometry.update(0, 0, 0.0)
+    quarter_turns = round(4.0 * math.pi * L / 2 / TICK)     # about 2 full turns on the spot
+    state = odometry.update(-quarter_turns, quarter_turns, 1.0)
+    assert -math.pi < state.theta <= math.pi
+    odometry.reset(1.0, -2.0, 3 * math.pi)
+    assert (odometry.state.x, odometry.state.y) == (1.0, -2.0)
+    assert odometry.state.theta == pytest.approx(math.pi)
+    assert odometry.update(-quarter_turns, quarter_turns, 0.02).x == 1.0   # no jump after reset
