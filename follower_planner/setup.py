@@ -24,6 +24,8 @@ setup(
     entry_points={
         'console_scripts': [
             'planner = follower_planner.planner_node:main',
+            'teleop_keyboard = follower_planner.teleop_keyboard_node:main',
+            'recorder = follower_planner.recorder_node:main',
         ],
     },
 )
