@@ -9,8 +9,12 @@ case ":${AMENT_PREFIX_PATH:-}:" in
   *) export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}" ;;
 esac
 if [ -f "$_follower_root/install/local_setup.bash" ]; then
+  # colcon's scripts read unset variables: relax `set -u` of a calling script while they run.
+  case $- in *u*) _follower_nounset=1; set +u ;; *) _follower_nounset= ;; esac
   # shellcheck disable=SC1091
   COLCON_CURRENT_PREFIX="$_follower_root/install" source "$_follower_root/install/local_setup.bash"
+  [ -n "$_follower_nounset" ] && set -u
+  unset _follower_nounset
 fi
 # No ros2cli on PyPI: without a real `ros2`, put the project's stand-in (tools/ros2lite) on PATH.
 if ! command -v ros2 >/dev/null 2>&1; then

@@ -20,6 +20,7 @@ from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from follower_core.teleop import HELP, KeyTeleop
 
@@ -74,7 +75,9 @@ def main(args: list[str] | None = None) -> int:
         return 1
     fd = sys.stdin.fileno()
     saved = termios.tcgetattr(fd)
-    rclpy.init(args=args)
+    # Our own Ctrl-C handling: rclpy's handler would invalidate the context before the final
+    # zero command could be published.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = TeleopKeyboard(fd)
     try:
         tty.setcbreak(fd)

@@ -24,7 +24,7 @@ SPEED_BINDINGS: dict[str, tuple[float, float]] = {
     'e': (1.0, 1.1), 'c': (1.0, 0.9),
 }
 
-HELP = __doc__.split('::', 1)[1].split('\n\n')[0]
+HELP = __doc__.split('::', 1)[1].strip('\n').split('\n\n')[0]
 
 
 @dataclasses.dataclass
