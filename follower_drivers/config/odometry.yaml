@@ -1,0 +1,11 @@
+# odometry node (follower_drivers): /wheel/encoders (raw ticks) in, /odom out (eqs. 15-21).
+# wheel_radius, wheel_separation, ticks_per_revolution and encoder_counter_bits come from
+# follower_bringup/config/robot.yaml (pass that file too).
+odometry:
+  ros__parameters:
+    left_joint_name: left_wheel_joint
+    right_joint_name: right_wheel_joint
+    odom_frame_id: odom           # REP 105
+    base_frame_id: base_link
+    # variances of x, y, z (m^2), roll, pitch, yaw (rad^2); z/roll/pitch are not observed
+    pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]
