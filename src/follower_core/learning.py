@@ -209,7 +209,8 @@ def _progress_bar(total: int, enabled: bool) -> Any:
     if not enabled:
         return None
     from tqdm import tqdm
-    return tqdm(total=total, desc='train planner', unit='epoch', leave=False)
+    # disable=None: draw the bar on a terminal only, not into logs and pipes.
+    return tqdm(total=total, desc='train planner', unit='epoch', leave=False, disable=None)
 
 
 def software_versions() -> dict[str, str]:

@@ -1,0 +1,144 @@
+"""The planner node: sonar and ball inputs in, /cmd_vel out (section 3.3, Fig. 8)."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from geometry_msgs.msg import PointStamped, Twist
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import Range
+from std_msgs.msg import Bool
+
+from conftest import RosHarness, package_config
+
+TIME_STEP = 0.2
+PARAMS = {'time_step': TIME_STEP, 'sensor_timeout': 1.0}
+
+
+class Inputs:
+    """Publishers for what the ultrasonic and ball_detector nodes would send."""
+
+    def __init__(self, ros: RosHarness) -> None:
+        self.ros = ros
+        self.left = ros.publisher('/range/left', Range, qos_profile_sensor_data)
+        self.right = ros.publisher('/range/right', Range, qos_profile_sensor_data)
+        self.detection = ros.publisher('/ball/detection', PointStamped, qos_profile_sensor_data)
+        self.close = ros.publisher('/ball/close', Bool, qos_profile_sensor_data)
+
+    def wait_for_planner(self) -> None:
+        for publisher in (self.left, self.right, self.detection, self.close):
+            self.ros.wait_for_subscribers(publisher)
+
+    def send(self, left_m: float = 4.0, right_m: float = 4.0, x_angle: float | None = None,
+             close: bool = False, sonar: bool = True) -> None:
+        if sonar:
+            for publisher, value in ((self.left, left_m), (self.right, right_m)):
+                publisher.publish(Range(radiation_type=Range.ULTRASOUND, field_of_view=0.26,
+                                        min_range=0.02, max_range=4.0, range=value))
+        if x_angle is not None:
+            message = PointStamped()
+            message.header.frame_id = 'camera_link'
+            message.point.x, message.point.y, message.point.z = x_angle, 120.0, 20.0
+            self.detection.publish(message)
+        self.close.publish(Bool(data=close))
+
+    def drive(self, seconds: float, **values) -> None:
+        """Keep publishing the given readings at 20 Hz for a span of time."""
+        steps = max(1, int(seconds / 0.05))
+        for _ in range(steps):
+            self.send(**values)
+            self.ros.spin_for(0.05)
+
+
+def start_planner(ros: RosHarness, **extra):
+    return ros.start('follower_planner', 'planner',
+                     param_files=(package_config('follower_planner', 'planner.yaml'),),
+                     params={**PARAMS, **extra})
+
+
+@pytest.mark.parametrize('backend', ['numpy', 'torch'])
+def test_ball_on_the_right_turns_right_within_one_time_step(ros: RosHarness,
+                                                            backend: str) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    start_planner(ros, backend=backend)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    inputs.drive(0.5, x_angle=290.0)
+    count = len(cmd)
+    inputs.drive(2 * TIME_STEP, x_angle=290.0)   # one step plus scheduling slack
+    fresh = cmd[count:]
+    assert fresh, 'no /cmd_vel within one time step\n' + ros.process_outputs()
+    assert fresh[-1].angular.z < -0.3
+    assert 0.0 < fresh[-1].linear.x <= 1.0
+
+
+def test_close_ball_stops_and_lost_ball_keeps_the_last_x_angle(ros: RosHarness) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    start_planner(ros)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    inputs.drive(0.6, x_angle=160.0, close=True)
+    assert cmd, ros.process_outputs()
+    assert abs(cmd[-1].linear.x) < 0.05 and abs(cmd[-1].angular.z) < 0.1
+    inputs.drive(0.6, x_angle=300.0)              # seen on the right ...
+    assert cmd[-1].angular.z < -0.3
+    count = len(cmd)
+    inputs.drive(1.0, x_angle=None)               # ... then lost (close false, no detections)
+    assert len(cmd) - count >= 3
+    assert all(message.angular.z < -0.3 for message in cmd[count:])
+
+
+def test_no_sonar_data_gives_a_zero_twist(ros: RosHarness) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    planner = start_planner(ros)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    inputs.drive(0.6, x_angle=300.0, sonar=False)
+    assert cmd, ros.process_outputs()
+    assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in cmd)
+    inputs.drive(0.6, x_angle=300.0)              # the sonars come up: it drives
+    assert cmd[-1].angular.z < -0.3
+    inputs.drive(1.6, x_angle=300.0, sonar=False)  # and they go silent: it stops again
+    assert cmd[-1].linear.x == 0.0 and cmd[-1].angular.z == 0.0
+    assert 'stale inputs' in planner.output()
+
+
+def test_obstacle_on_the_left_turns_right_and_rep117_inf_reads_as_far(ros: RosHarness) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    start_planner(ros)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    inputs.drive(0.6, left_m=0.3, right_m=float('inf'), x_angle=160.0)
+    assert cmd[-1].angular.z < -0.3
+    inputs.drive(0.6, left_m=float('inf'), right_m=float('inf'), x_angle=160.0)
+    assert abs(cmd[-1].angular.z) < 0.2 and cmd[-1].linear.x > 0.15
+
+
+def test_shutdown_publishes_a_zero_twist(ros: RosHarness) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    planner = start_planner(ros)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    inputs.drive(0.6, x_angle=300.0)
+    assert cmd[-1].angular.z < -0.3
+    count = len(cmd)
+    assert planner.interrupt() == 0
+    ros.spin_until(lambda: len(cmd) > count and cmd[-1].angular.z == 0.0, 5.0)
+    assert cmd[-1].linear.x == 0.0 and cmd[-1].angular.z == 0.0
+
+
+def test_corrupt_model_file_is_a_clear_error_and_exit_1(ros: RosHarness, tmp_path) -> None:
+    path = tmp_path / 'broken.json'
+    path.write_text(json.dumps({'format': 'follower_planner_model', 'version': 1}))
+    planner = start_planner(ros, model_path=str(path))
+    assert planner.wait(timeout=20) == 1
+    assert "missing key 'kind'" in planner.output()
+    missing = start_planner(ros, model_path=str(tmp_path / 'absent.json'))
+    assert missing.wait(timeout=20) == 1
+    assert 'cannot read the model file' in missing.output()
