@@ -1,1 +1,1 @@
-"""Camera, ultrasonic, motor and encoder-odometry driver nodes, with simulated (mock) hardware backends."""
+"""Driver nodes (camera, ultrasonic, motor_driver, odometry) and sim_world with mock backends."""

@@ -160,7 +160,13 @@ class V4l2Camera(_CaptureCamera):
 
 
 class SonarBackend(abc.ABC):
-    """The two ultrasonic sensors (paper section 4: sensor 1 left, sensor 2 right)."""
+    """The two ultrasonic sensors (paper section 4: sensor 1 left, sensor 2 right).
+
+    ``limits`` is (field_of_view rad, min_range m, max_range m), or None for the HC-SR04
+    defaults of follower_core.sim.sonar.
+    """
+
+    limits: tuple[float, float, float] | None = None
 
     @abc.abstractmethod
     def read(self) -> tuple[float, float]:
@@ -203,11 +209,18 @@ class SimCamera(CameraBackend):
 
 
 class SimSonar(SonarBackend):
-    """The simulated ultrasonic pair of a shared World."""
+    """The simulated ultrasonic pair of a shared World.
 
-    def __init__(self, world: Any, lock: threading.Lock) -> None:
+    ``config`` (the scenario's follower_core.sim.sonar.SonarConfig) gives the cone and range
+    limits that the simulated sensors really have, so the Range messages report those.
+    """
+
+    def __init__(self, world: Any, lock: threading.Lock, config: Any = None) -> None:
         self._world = world
         self._lock = lock
+        if config is not None:
+            self.limits = (float(config.field_of_view), float(config.min_range),
+                           float(config.max_range))
 
     def read(self) -> tuple[float, float]:
         with self._lock:

@@ -54,9 +54,9 @@ class UltrasonicNode(Node):
         if backend is None:
             backend = make_sonar_backend(backend_name)
         self.backend = backend
-        self.field_of_view = float(sonar_model.FIELD_OF_VIEW)
-        self.min_range = float(sonar_model.MIN_RANGE)
-        self.max_range = float(sonar_model.MAX_RANGE)
+        self.field_of_view, self.min_range, self.max_range = backend.limits or (
+            float(sonar_model.FIELD_OF_VIEW), float(sonar_model.MIN_RANGE),
+            float(sonar_model.MAX_RANGE))
         self.left_publisher = self.create_publisher(Range, '/range/left', qos_profile_sensor_data)
         self.right_publisher = self.create_publisher(Range, '/range/right',
                                                      qos_profile_sensor_data)
