@@ -13,10 +13,15 @@ Where this differs from, or fills in, the paper:
   matches the colour mask: the fraction of its disc that is ball-coloured (``fill``) times the
   fraction of the touching mask blob that lies inside the disc (``coverage``). A yellow square
   gets a lower coverage than a yellow ball, a red circle gets no fill at all.
-* Hough voting needs enough edge pixels, so a very small ball or one cut by the frame edge may
-  give no candidate. Then a fallback looks at the mask's blobs directly: a blob whose minimum
-  enclosing circle is filled to at least ``min_fill`` (a disc, or a disc cut by the frame edge,
-  but not a square: 2/pi = 0.64) is accepted.
+  Candidates whose disc is less than ``min_fill`` ball-coloured, or whose score is below
+  ``min_score`` (same-hue clutter such as sunlit foliage), are rejected.
+* Hough voting needs enough edge pixels, and its accumulator only holds centres inside the
+  frame, so a very small ball or one cut by the frame edge may give no circle, or a circle too
+  small or too large. So every mask blob is also a candidate (the contour fallback): its
+  minimum enclosing circle, or for a blob touching the frame edge a least-squares circle
+  through its outline away from the edge. Its disc must be filled to at least ``min_fill`` too
+  (a disc passes, a square does not: 2/pi = 0.64). A centre outside the frame is clipped onto
+  it, as x_angle is defined on 0..width.
 * The chosen circle's centre and radius are refined from its mask blob when the blob is that
   circle alone (centroid and area-equivalent radius, sub-pixel), because Hough radii are coarse.
 * The paper's Fig. 4/5 text swaps red and far once; physically, red = close (radius above the
@@ -46,8 +51,8 @@ class DetectorParams:
     """
 
     h_min: int = 18
-    h_max: int = 34
-    s_min: int = 130
+    h_max: int = 32
+    s_min: int = 180
     s_max: int = 255
     v_min: int = 50
     v_max: int = 255
@@ -59,10 +64,11 @@ class DetectorParams:
     hough_min_dist: float = 20.0   # px, minimum distance between circle centres
     hough_param1: float = 100.0    # Canny high threshold on the blurred mask
     hough_param2: float = 14.0     # accumulator votes needed for a circle
-    min_radius: int = 4            # px
+    min_radius: int = 5            # px
     max_radius: int = 130          # px
     close_radius_px: float = 24.0  # px, radius above which the ball is "close" (red circle)
     min_fill: float = 0.7          # fraction of the circle's disc that must be ball-coloured
+    min_score: float = 0.6         # fill x coverage a candidate needs to count as the ball
     frame_width: int = 320         # px
     frame_height: int = 240        # px
 
@@ -88,7 +94,7 @@ class DetectorParams:
         for name, low, high in (('blur_sigma', 0.0, 20.0), ('hough_dp', 1.0, 4.0),
                                 ('hough_min_dist', 1.0, 1000.0), ('hough_param1', 1.0, 255.0),
                                 ('hough_param2', 1.0, 255.0), ('close_radius_px', 0.0, 1000.0),
-                                ('min_fill', 0.0, 1.0)):
+                                ('min_fill', 0.0, 1.0), ('min_score', 0.0, 1.0)):
             value = getattr(self, name)
             if not isinstance(value, (int, float, np.number)) or isinstance(value, bool) \
                     or not np.isfinite(value) or not low <= value <= high:
@@ -249,12 +255,16 @@ class BallDetector:
                 candidate = self._score(mask, labels, stats, float(x), float(y), float(radius))
                 if candidate is not None and candidate.fill >= params.min_fill:
                     candidates.append(candidate)
-        if not candidates:
-            candidates = self._blob_fallback(mask, labels, stats, count)
+        # Every blob's own circle competes as well: Hough misses tiny balls and balls cut by
+        # the frame edge, or lands a too-small or too-large circle on them.
+        candidates += self._blob_fallback(mask, labels, stats, count)
+        candidates = [c for c in candidates if c.score >= params.min_score]
         if not candidates:
             return None
         best = max(candidates, key=lambda c: c.score)
         x, y, radius = self._refine(best, labels, stats)
+        if radius < params.min_radius:
+            return None
         # A ball cut by the frame edge may have its centre outside the frame; x_angle is
         # defined on the frame (0..width, section 5.3), so the centre is clipped onto it.
         x = float(np.clip(x, 0.0, params.frame_width))
@@ -351,7 +361,8 @@ class BallDetector:
 
 def _fit_circle(points: np.ndarray) -> tuple[float, float, float] | None:
     """Least-squares (Kasa) circle through outline points; None when too few points or when
-    they are not on a circle (RMS residual above 10 % of the radius, e.g. a square's side)."""
+    they are not on a circle (RMS residual above 15 % of the radius; real balls with shadows and
+    highlights reach ~11 %)."""
     if len(points) < 8:
         return None
     xs, ys = points[:, 0], points[:, 1]
@@ -363,7 +374,7 @@ def _fit_circle(points: np.ndarray) -> tuple[float, float, float] | None:
         return None
     radius = float(np.sqrt(radius_sq))
     residual = np.sqrt(np.mean((np.hypot(xs - cx, ys - cy) - radius) ** 2))
-    if residual > 0.1 * radius:
+    if residual > 0.15 * radius:
         return None
     return float(cx), float(cy), radius
 

@@ -1,0 +1,28 @@
+# ball_detector node (follower_perception): paper section 3.2, Fig. 2. Defaults of
+# follower_core.detection.DetectorParams, tuned for a yellow ball in 320x240 frames
+# (simulator ball BGR ~(0, 220, 240); real_video/yellow_ball_rolling.avi).
+# Every value can be changed at run time (set_parameters); see docs/perception.md.
+ball_detector:
+  ros__parameters:
+    h_min:            18      # lower hue, OpenCV 0..179 (deg/2); > h_max wraps around 180
+    h_max:            32      # upper hue limit, OpenCV units 0..179 (deg/2)
+    s_min:            180     # lower saturation limit, 0..255
+    s_max:            255     # upper saturation limit, 0..255
+    v_min:            50      # lower value (brightness) limit, 0..255
+    v_max:            255     # upper value (brightness) limit, 0..255
+    morph_kernel:     5       # side of the elliptical open/close kernel in px, 1..31 (1 = off)
+    median_ksize:     5       # median filter aperture in px, odd 1..31 (1 = off)
+    blur_ksize:       9       # Gaussian blur kernel before Hough in px, odd 1..31
+    blur_sigma:       2.0     # Gaussian blur sigma in px, 0.0..20.0 (0 = from the kernel size)
+    hough_dp:         1.0     # HoughCircles accumulator resolution divisor, 1.0..4.0
+    hough_min_dist:   20.0    # HoughCircles minimum distance between centres in px, 1.0..1000.0
+    hough_param1:     100.0   # HoughCircles Canny high threshold, 1.0..255.0
+    hough_param2:     14.0    # HoughCircles accumulator votes for a circle, 1.0..255.0
+    min_radius:       5       # smallest ball radius in px, 1..1000
+    max_radius:       130     # largest ball radius in px, 1..1000
+    close_radius_px:  24.0    # px, radius above which the ball is close (red), 0..1000
+    min_fill:         0.7     # fraction 0.0..1.0 of a circle that must be ball-coloured
+    min_score:        0.6     # fill x coverage 0.0..1.0 a candidate needs to be the ball
+    frame_width:      320     # width in px frames are resized to, 16..4096 (x_angle range)
+    frame_height:     240     # height in px frames are resized to, 16..4096
+    process_period:   0.005   # s between checks for a new frame (steady clock), read-only
