@@ -30,6 +30,16 @@ RESULTS = ROOT / 'bench' / 'results'
 HIDDEN_FRAMES = range(23, 31)
 
 
+def cpu_name() -> str:
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or 'unknown CPU'
+
+
 def letterbox(frame: np.ndarray, width: int = 320, height: int = 240) -> np.ndarray:
     """Scale to fit width x height keeping the aspect ratio (16:9 -> 320x180), pad black.
 
@@ -113,8 +123,8 @@ def main() -> None:
     found_visible = sum(detections[i] is not None for i in visible)
     found_hidden = sum(detections[i] is not None for i in hidden)
     results = {
-        'machine': f'{platform.machine()}, {os.cpu_count()} cores, {platform.processor() or "?"}'
-                   f', Python {platform.python_version()}, OpenCV {cv2.__version__}',
+        'machine': f'{cpu_name()}, {os.cpu_count()} cores (shared), {platform.machine()}, '
+                   f'Python {platform.python_version()}, OpenCV {cv2.__version__}',
         'opencv_threads': 1,
         'timing_synthetic_320x240': time_detector(detector, synthetic_frames(100), args.repeats),
         'timing_yellow_video_320x240': time_detector(detector, video, args.repeats),

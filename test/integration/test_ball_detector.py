@@ -62,7 +62,8 @@ class DetectorProbe:
             self.images.publish(message)
             if self.ros.spin_until(lambda: len(self.closes) > count, 2.0):
                 break
-        assert len(self.closes) > count, 'no /ball/close for a frame\n' + self.ros.process_outputs()
+        assert len(self.closes) > count, \
+            'no /ball/close for a frame\n' + self.ros.process_outputs()
         stamp = self.stamp
 
         def mine() -> list[PointStamped]:
