@@ -1,0 +1,172 @@
+"""sim_world: the simulated world and its in-process mock drivers, seen from outside."""
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import pytest
+import yaml
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Image, JointState, Range
+from std_msgs.msg import Bool, Float64
+
+from conftest import RosHarness, package_config
+
+DRIVER_CONFIGS = tuple(package_config('follower_drivers', name) for name in (
+    'sim_world.yaml', 'camera.yaml', 'ultrasonic.yaml', 'motor_driver.yaml'))
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def _sim_rate(messages: list) -> float:
+    """Messages per simulated second, from the header stamps."""
+    stamps = [_seconds(m.header.stamp) for m in messages]
+    return (len(stamps) - 1) / (stamps[-1] - stamps[0])
+
+
+def _start_sim(ros: RosHarness, param_files: tuple = (), **params):
+    """Start sim_world with the shipped configs and `params` for the sim_world node.
+
+    The overrides go in a node-keyed file after sim_world.yaml: ROS lets a node-keyed file
+    entry win over a `-p` (which is `/**`-keyed), whatever the order.
+    """
+    overrides = ros.tmp_path / f'sim_world_overrides_{len(ros.processes)}.yaml'
+    overrides.write_text(yaml.safe_dump(
+        {'sim_world': {'ros__parameters': {'scenario': 'env1', **params}}}))
+    return ros.start('follower_drivers', 'sim_world', with_robot_yaml=True,
+                     param_files=DRIVER_CONFIGS + (overrides,) + tuple(param_files))
+
+
+def _clock_time(clock: list) -> float:
+    return _seconds(clock[-1].clock) if clock else -1.0
+
+
+def test_sim_world_publishes_the_robot_topics_and_ground_truth_at_their_sim_rates(
+        ros: RosHarness) -> None:
+    clock = ros.subscribe('/clock', Clock)
+    images = ros.subscribe('/camera/image_raw', Image, qos_profile_sensor_data)
+    left = ros.subscribe('/range/left', Range, qos_profile_sensor_data)
+    right = ros.subscribe('/range/right', Range, qos_profile_sensor_data)
+    encoders = ros.subscribe('/wheel/encoders', JointState, qos_profile_sensor_data)
+    truth = ros.subscribe('/sim/ground_truth/odom', Odometry)
+    ball = ros.subscribe('/sim/ground_truth/ball', PointStamped)
+    collision = ros.subscribe('/sim/collision', Bool)
+    clearance = ros.subscribe('/sim/min_clearance', Float64)
+    topdown = ros.subscribe('/sim/topdown', Image)
+    sim = _start_sim(ros, real_time_factor=2.0)
+    ros.wait_for_messages(images, 1, timeout=30.0)
+    start = _clock_time(clock)
+    assert ros.spin_until(lambda: _clock_time(clock) >= start + 3.0, 30.0), sim.output()
+
+    assert _sim_rate(images) == pytest.approx(15.0, rel=0.1)
+    assert _sim_rate(left) == pytest.approx(10.0, rel=0.1)
+    assert _sim_rate(right) == pytest.approx(10.0, rel=0.1)
+    assert _sim_rate(encoders) == pytest.approx(50.0, rel=0.1)
+    assert _sim_rate(truth) == pytest.approx(50.0, rel=0.1)
+
+    image = images[-1]
+    assert (image.width, image.height, image.encoding) == (320, 240, 'bgr8')
+    assert image.header.frame_id == 'camera_link'
+    for sonar, frame in ((left[-1], 'sonar_left_link'), (right[-1], 'sonar_right_link')):
+        assert sonar.header.frame_id == frame
+        assert sonar.radiation_type == Range.ULTRASOUND
+        assert (sonar.field_of_view, sonar.min_range, sonar.max_range) == pytest.approx(
+            (0.26, 0.02, 4.0))
+    for reading in (m.range for m in left + right):     # REP 117
+        assert math.isnan(reading) or math.isinf(reading) or 0.02 <= reading <= 4.0
+    assert sum(math.isfinite(m.range) for m in left + right) > 0, 'no echo at all in env1'
+    assert list(encoders[-1].name) == ['left_wheel_joint', 'right_wheel_joint']
+    assert all(p == int(p) and p >= 0 for p in encoders[-1].position)   # raw counters
+    assert (truth[-1].header.frame_id, truth[-1].child_frame_id) == ('world', 'base_link')
+    assert ball[-1].header.frame_id == 'world'
+    assert collision and collision[-1].data is False
+    assert clearance and clearance[-1].data > 0.0
+    assert topdown, 'no /sim/topdown image while subscribed'
+    assert topdown[-1].encoding == 'bgr8' and topdown[-1].width >= 100
+    assert len(clock) > 100 and all(_seconds(a.clock) <= _seconds(b.clock)
+                                    for a, b in zip(clock, clock[1:]))
+
+
+def _pose(odom: Odometry) -> tuple[float, float, float]:
+    q = odom.pose.pose.orientation
+    return (odom.pose.pose.position.x, odom.pose.pose.position.y,
+            2.0 * math.atan2(q.z, q.w))
+
+
+def test_wheel_commands_drive_the_robot_forward_and_a_stale_command_stops_it(
+        ros: RosHarness) -> None:
+    clock = ros.subscribe('/clock', Clock)
+    truth = ros.subscribe('/sim/ground_truth/odom', Odometry)
+    encoders = ros.subscribe('/wheel/encoders', JointState, qos_profile_sensor_data)
+    command = ros.publisher('/wheel/command', JointState)
+    sim = _start_sim(ros, real_time_factor=2.0)
+    ros.wait_for_messages(encoders, 1, timeout=30.0)
+    ros.wait_for_subscribers(command)
+
+    # No command: the robot stays where it is.
+    start = _clock_time(clock)
+    assert ros.spin_until(lambda: _clock_time(clock) >= start + 1.0, 20.0), sim.output()
+    x0, y0, theta0 = _pose(truth[-1])
+    ticks0 = list(encoders[-1].position)
+    assert math.hypot(x0 - _pose(truth[0])[0], y0 - _pose(truth[0])[1]) < 0.005
+
+    # Equal positive wheel speeds for ~1 s of sim time: ticks grow, the robot moves forward.
+    start = _clock_time(clock)
+    while _clock_time(clock) < start + 1.0:
+        command.publish(JointState(name=['left_wheel_joint', 'right_wheel_joint'],
+                                   velocity=[6.0, 6.0]))
+        ros.spin_for(0.05)
+    x1, y1, _ = _pose(truth[-1])
+    ticks1 = list(encoders[-1].position)
+    forward = (x1 - x0) * math.cos(theta0) + (y1 - y0) * math.sin(theta0)
+    assert forward > 0.1, (x0, y0, x1, y1, sim.output())        # 6 rad/s * R ~ 0.2 m/s
+    assert abs(-(x1 - x0) * math.sin(theta0) + (y1 - y0) * math.cos(theta0)) < 0.05
+    assert all(new > old for new, old in zip(ticks1, ticks0)), (ticks0, ticks1)
+
+    # Commands stop: after command_timeout (0.5 s sim) the wheels stop and so does the robot.
+    stop_wait = _clock_time(clock)
+    assert ros.spin_until(lambda: _clock_time(clock) >= stop_wait + 1.0, 20.0)
+    x2, y2, _ = _pose(truth[-1])
+    settle = _clock_time(clock)
+    assert ros.spin_until(lambda: _clock_time(clock) >= settle + 1.0, 20.0)
+    x3, y3, _ = _pose(truth[-1])
+    assert math.hypot(x3 - x2, y3 - y2) < 0.005, 'robot kept moving without commands'
+    assert 'no wheel command for' in sim.output()
+
+
+def test_real_time_factor_params_file_and_end_of_run_summary(ros: RosHarness, tmp_path) -> None:
+    camera_yaml = tmp_path / 'camera_5hz.yaml'
+    camera_yaml.write_text('camera:\n  ros__parameters:\n    frame_rate: 5.0\n')
+    summary = tmp_path / 'summary.json'
+    clock = ros.subscribe('/clock', Clock)
+    images = ros.subscribe('/camera/image_raw', Image, qos_profile_sensor_data)
+    sim = _start_sim(ros, param_files=(camera_yaml,), real_time_factor=4.0, duration=12.0,
+                     summary_file=str(summary))
+    ros.wait_for_messages(clock, 1, timeout=30.0)
+    ros.spin_for(0.3)
+    wall0, sim0 = time.monotonic(), _clock_time(clock)
+    ros.spin_for(1.5)
+    wall1, sim1 = time.monotonic(), _clock_time(clock)
+    assert 2.5 <= (sim1 - sim0) / (wall1 - wall0) <= 5.0, (sim0, sim1, sim.output())
+    # The in-process camera read its own section of the process's --params-file.
+    assert _sim_rate(images) == pytest.approx(5.0, rel=0.1)
+
+    assert sim.wait(timeout=30.0) == 0, sim.output()
+    assert 'scenario finished' in sim.output()
+    result = json.loads(summary.read_text())
+    assert result['duration'] == pytest.approx(12.0, abs=0.02)
+    assert {'collisions', 'min_clearance', 'final_ball_distance', 'path_length',
+            'ball_reached'} <= set(result)
+    assert result['collisions'] == 0 and result['path_length'] < 0.01   # nobody drove it
+
+
+def test_unknown_scenario_exits_1_with_a_clear_message(ros: RosHarness) -> None:
+    sim = _start_sim(ros, scenario='no_such_world')
+    assert sim.wait(timeout=30.0) == 1, sim.output()
+    assert 'no_such_world' in sim.output() and 'cannot start' in sim.output()
