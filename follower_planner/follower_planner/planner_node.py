@@ -20,6 +20,7 @@ import numpy as np
 import rclpy
 from geometry_msgs.msg import PointStamped, Twist
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
@@ -190,6 +191,8 @@ class PlannerNode(Node):
         try:
             self.timer.cancel()
             self.publish(0.0, 0.0)
+            # Give the reliable writer a moment to deliver it before the process goes away.
+            self.publisher.wait_for_all_acked(Duration(seconds=1.0))
         except Exception as error:  # noqa: BLE001 - shutting down; report and carry on
             self.get_logger().error(f'could not publish the final zero twist: {error}')
         super().destroy_node()

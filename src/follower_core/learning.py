@@ -195,6 +195,8 @@ def train_planner(X: np.ndarray, y_v: np.ndarray, y_omega: np.ndarray, seed: int
         'final_losses': {name: {'loss': report.loss_names[name],
                                 'train': report.best_train_loss(name),
                                 'val': report.best_val_loss(name)} for name in nets},
+        'history': {name: {'train': report.train_loss[name], 'val': report.val_loss[name]}
+                    for name in nets},
     }
     model = to_planner_model(nets['v'], nets['omega'], mean, scale, training,
                              v_max=v_max, omega_max=omega_max)

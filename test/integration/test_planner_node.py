@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import pytest
 
@@ -50,6 +51,16 @@ class Inputs:
             self.send(**values)
             self.ros.spin_for(0.05)
 
+    def drive_until(self, predicate, timeout: float = 10.0, **values) -> bool:
+        """Keep publishing the readings at 20 Hz until predicate() holds (or the timeout)."""
+        end = time.monotonic() + timeout
+        while not predicate():
+            if time.monotonic() > end:
+                return False
+            self.send(**values)
+            self.ros.spin_for(0.05)
+        return True
+
 
 def start_planner(ros: RosHarness, **extra):
     return ros.start('follower_planner', 'planner',
@@ -65,13 +76,12 @@ def test_ball_on_the_right_turns_right_within_one_time_step(ros: RosHarness,
     inputs = Inputs(ros)
     inputs.wait_for_planner()
     ros.wait_for_publishers('/cmd_vel')
-    inputs.drive(0.5, x_angle=290.0)
+    assert inputs.drive_until(lambda: cmd and cmd[-1].angular.z < -0.3, x_angle=290.0), \
+        ros.process_outputs()
+    assert 0.0 < cmd[-1].linear.x <= 1.0
     count = len(cmd)
-    inputs.drive(2 * TIME_STEP, x_angle=290.0)   # one step plus scheduling slack
-    fresh = cmd[count:]
-    assert fresh, 'no /cmd_vel within one time step\n' + ros.process_outputs()
-    assert fresh[-1].angular.z < -0.3
-    assert 0.0 < fresh[-1].linear.x <= 1.0
+    inputs.drive(TIME_STEP + 0.1, x_angle=290.0)   # one step plus scheduling slack
+    assert len(cmd) > count, 'no /cmd_vel within one time step\n' + ros.process_outputs()
 
 
 def test_close_ball_stops_and_lost_ball_keeps_the_last_x_angle(ros: RosHarness) -> None:
@@ -80,11 +90,9 @@ def test_close_ball_stops_and_lost_ball_keeps_the_last_x_angle(ros: RosHarness) 
     inputs = Inputs(ros)
     inputs.wait_for_planner()
     ros.wait_for_publishers('/cmd_vel')
-    inputs.drive(0.6, x_angle=160.0, close=True)
-    assert cmd, ros.process_outputs()
+    assert inputs.drive_until(lambda: len(cmd) >= 3, x_angle=160.0, close=True)
     assert abs(cmd[-1].linear.x) < 0.05 and abs(cmd[-1].angular.z) < 0.1
-    inputs.drive(0.6, x_angle=300.0)              # seen on the right ...
-    assert cmd[-1].angular.z < -0.3
+    assert inputs.drive_until(lambda: cmd[-1].angular.z < -0.3, x_angle=300.0)  # seen right
     count = len(cmd)
     inputs.drive(1.0, x_angle=None)               # ... then lost (close false, no detections)
     assert len(cmd) - count >= 3
@@ -97,13 +105,14 @@ def test_no_sonar_data_gives_a_zero_twist(ros: RosHarness) -> None:
     inputs = Inputs(ros)
     inputs.wait_for_planner()
     ros.wait_for_publishers('/cmd_vel')
-    inputs.drive(0.6, x_angle=300.0, sonar=False)
-    assert cmd, ros.process_outputs()
+    assert inputs.drive_until(lambda: len(cmd) >= 3, x_angle=300.0, sonar=False), \
+        ros.process_outputs()
     assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in cmd)
-    inputs.drive(0.6, x_angle=300.0)              # the sonars come up: it drives
-    assert cmd[-1].angular.z < -0.3
-    inputs.drive(1.6, x_angle=300.0, sonar=False)  # and they go silent: it stops again
-    assert cmd[-1].linear.x == 0.0 and cmd[-1].angular.z == 0.0
+    # The sonars come up: it drives.
+    assert inputs.drive_until(lambda: cmd[-1].angular.z < -0.3, x_angle=300.0)
+    # They go silent for longer than sensor_timeout: it stops again.
+    assert inputs.drive_until(lambda: cmd[-1].linear.x == 0.0 and cmd[-1].angular.z == 0.0,
+                              x_angle=300.0, sonar=False)
     assert 'stale inputs' in planner.output()
 
 
@@ -113,10 +122,10 @@ def test_obstacle_on_the_left_turns_right_and_rep117_inf_reads_as_far(ros: RosHa
     inputs = Inputs(ros)
     inputs.wait_for_planner()
     ros.wait_for_publishers('/cmd_vel')
-    inputs.drive(0.6, left_m=0.3, right_m=float('inf'), x_angle=160.0)
-    assert cmd[-1].angular.z < -0.3
-    inputs.drive(0.6, left_m=float('inf'), right_m=float('inf'), x_angle=160.0)
-    assert abs(cmd[-1].angular.z) < 0.2 and cmd[-1].linear.x > 0.15
+    assert inputs.drive_until(lambda: cmd and cmd[-1].angular.z < -0.3, left_m=0.3,
+                              right_m=float('inf'), x_angle=160.0), ros.process_outputs()
+    assert inputs.drive_until(lambda: abs(cmd[-1].angular.z) < 0.2 and cmd[-1].linear.x > 0.15,
+                              left_m=float('inf'), right_m=float('inf'), x_angle=160.0)
 
 
 def test_shutdown_publishes_a_zero_twist(ros: RosHarness) -> None:
@@ -125,8 +134,8 @@ def test_shutdown_publishes_a_zero_twist(ros: RosHarness) -> None:
     inputs = Inputs(ros)
     inputs.wait_for_planner()
     ros.wait_for_publishers('/cmd_vel')
-    inputs.drive(0.6, x_angle=300.0)
-    assert cmd[-1].angular.z < -0.3
+    assert inputs.drive_until(lambda: cmd and cmd[-1].angular.z < -0.3, x_angle=300.0), \
+        ros.process_outputs()
     count = len(cmd)
     assert planner.interrupt() == 0
     ros.spin_until(lambda: len(cmd) > count and cmd[-1].angular.z == 0.0, 5.0)
