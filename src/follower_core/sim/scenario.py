@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections import deque
+import re
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 import yaml
 
@@ -202,6 +203,26 @@ class Scenario:
 
 
 # --------------------------------------------------------------------------------- parsing
+_KNOWN_FIELDS: dict[str, set[str]] = {
+    '': {'name', 'description', 'duration', 'seed', 'world', 'robot', 'sonar', 'camera',
+         'lighting', 'ball', 'obstacles', 'distractors'},
+    'world': {'x_min', 'x_max', 'y_min', 'y_max', 'walls', 'wall_height', 'wall_colour'},
+    'robot': {'start', 'motor_time_constant', 'max_wheel_acceleration', 'slip_std',
+              'encoder_noise_std', 'footprint_length', 'footprint_width', 'footprint_offset_x'},
+    'robot.start': {'x', 'y', 'theta', 'theta_deg'},
+    'sonar': {'left_mount', 'right_mount', 'field_of_view', 'min_range', 'max_range',
+              'noise_std', 'missed_echo_probability'},
+    'camera': {'horizontal_fov_deg', 'mount_x', 'mount_y', 'mount_z', 'tilt', 'noise_std'},
+    'lighting': {'brightness', 'colour_cast', 'shadow'},
+    'lighting.shadow': {'columns', 'factor'},
+    'ball': {'radius', 'colour', 'path'},
+    'ball.path': {'waypoints', 'speed', 'pause', 'height', 'start_delay'},
+    'obstacles[]': {'name', 'centre', 'size', 'yaw', 'yaw_deg', 'height', 'material', 'colour',
+                    'appear_at', 'velocity', 'waypoints', 'speed', 'loop'},
+    'distractors[]': {'kind', 'position', 'colour', 'radius', 'size', 'yaw', 'yaw_deg'},
+}
+
+
 class _Section:
     """Reads one mapping of a scenario file and names every bad field in its errors."""
 
@@ -212,6 +233,12 @@ class _Section:
             raise ScenarioError(f'{source}: field {where or "<top>"!s} must be a mapping, '
                                 f'got {type(data).__name__}')
         self.data, self.where, self.source, self.used = data, where, source, set()
+        known = _KNOWN_FIELDS.get(re.sub(r'\[\d+\]', '[]', where))
+        if known is not None:
+            unknown = sorted(str(key) for key in set(data) - known)
+            if unknown:
+                raise ScenarioError(f'{source}: unknown field {self.name(unknown[0])} '
+                                    f'(known here: {sorted(known)})')
 
     def name(self, key: str) -> str:
         return f'{self.where}.{key}' if self.where else key
@@ -564,31 +591,27 @@ def robot_start_clearance(scenario: Scenario) -> float:
 
 def free_corridor(scenario: Scenario, robot_radius: float = 0.1, cell: float = 0.02) -> bool:
     """True if a disc of ``robot_radius`` can travel from the start to the ball's last
-    waypoint between all (appeared) obstacles and the walls: a breadth-first search on a grid."""
+    waypoint between all (appeared) obstacles and the walls: connected free cells of a grid
+    whose distance to the nearest occupied cell exceeds the radius (OpenCV distance transform)."""
     if scenario.ball is None:
         return True
     arena = scenario.arena
-    xs = np.arange(arena.x_min + cell / 2, arena.x_max, cell)
-    ys = np.arange(arena.y_min + cell / 2, arena.y_max, cell)
-    gx, gy = np.meshgrid(xs, ys, indexing='ij')
-    cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
-    free = np.ones(len(cells), dtype=bool)
-    if arena.walls:
-        free &= (cells[:, 0] - arena.x_min > robot_radius) & \
-                (arena.x_max - cells[:, 0] > robot_radius) & \
-                (cells[:, 1] - arena.y_min > robot_radius) & \
-                (arena.y_max - cells[:, 1] > robot_radius)
+    shape = (int(math.ceil((arena.x_max - arena.x_min) / cell)),
+             int(math.ceil((arena.y_max - arena.y_min) / cell)))
+    # occupancy raster, indexed [i (x), j (y)]; OpenCV points are (col = j, row = i)
+    occupied = np.zeros(shape, np.uint8)
     for obstacle in scenario.obstacles:
         corners = rect_corners(*obstacle.rect_at(1e9))
-        a, b = corners, np.roll(corners, -1, axis=0)
-        d = point_segment_distance(cells[:, None, :], a[None], b[None]).min(axis=1)
-        cx, cy, length, width, yaw = obstacle.rect_at(1e9)
-        c, s = math.cos(yaw), math.sin(yaw)
-        lx = c * (cells[:, 0] - cx) + s * (cells[:, 1] - cy)
-        ly = -s * (cells[:, 0] - cx) + c * (cells[:, 1] - cy)
-        inside = (np.abs(lx) <= length / 2) & (np.abs(ly) <= width / 2)
-        free &= (d > robot_radius) & ~inside
-    grid = free.reshape(gx.shape)
+        ij = (corners - [arena.x_min, arena.y_min]) / cell - 0.5
+        cv2.fillPoly(occupied, [np.round(ij[:, ::-1] * 16).astype(np.int32)], 1, cv2.LINE_8, 4)
+    if arena.walls:
+        padded = np.ones((shape[0] + 2, shape[1] + 2), np.uint8)
+        padded[1:-1, 1:-1] = occupied
+    else:
+        padded = np.pad(occupied, 1)
+    distance = cv2.distanceTransform((padded == 0).astype(np.uint8), cv2.DIST_L2,
+                                     cv2.DIST_MASK_PRECISE)[1:-1, 1:-1] * cell
+    grid = distance > robot_radius
 
     def index(x: float, y: float) -> tuple[int, int]:
         return (int(np.clip((x - arena.x_min) // cell, 0, grid.shape[0] - 1)),
@@ -598,20 +621,8 @@ def free_corridor(scenario: Scenario, robot_radius: float = 0.1, cell: float = 0
     goal = index(*scenario.ball.path.waypoints[-1])
     if not grid[start] or not grid[goal]:
         return False
-    seen = np.zeros_like(grid)
-    seen[start] = True
-    queue = deque([start])
-    while queue:
-        i, j = queue.popleft()
-        if (i, j) == goal:
-            return True
-        for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-            ni, nj = i + di, j + dj
-            if 0 <= ni < grid.shape[0] and 0 <= nj < grid.shape[1] and grid[ni, nj] and \
-                    not seen[ni, nj]:
-                seen[ni, nj] = True
-                queue.append((ni, nj))
-    return False
+    _, labels = cv2.connectedComponents(grid.astype(np.uint8), connectivity=4)
+    return bool(labels[start] == labels[goal])
 
 
 # --------------------------------------------------------------------------------- generator

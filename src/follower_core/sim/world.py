@@ -69,7 +69,10 @@ class World:
         self._static = all(not (o.waypoints and o.speed > 0) and o.velocity == (0.0, 0.0)
                            for o in scenario.obstacles)
         self._cache_key: tuple | None = None
-        self._cache: tuple | None = None
+        self._cache: np.ndarray | None = None
+        self._checked_corners: np.ndarray | None = None
+        self._solid_source: np.ndarray | None = None
+        self._solid: np.ndarray | None = None
         self.collision_count = 0
         self._in_contact = False
         self.last_sonar_ranges: tuple[float, float] | None = None
@@ -130,6 +133,11 @@ class World:
             ground = rotation * radius * traction
             t_next = self.time + h
             corners = self._solid_corners(t_next)
+            if not np.any(ground) and corners is self._checked_corners:
+                self.model.add_rotation(rotation)    # standing still in an unchanged world
+                self.time = t_next
+                continue
+            self._checked_corners = corners
             new_pose = arc_pose(*self._pose, ground[0], ground[1], separation)
             contact = False
             if np.any(convex_overlap(self.model.footprint(*new_pose), corners)) and \
@@ -285,7 +293,13 @@ class World:
         return self._cache
 
     def _solid_corners(self, t: float) -> np.ndarray:
-        return np.concatenate([self._obstacle_corners(t), self._wall_corners], axis=0)
+        """Corners (n, 4, 2) of every obstacle present at t and of the walls; the same array
+        object as long as nothing moved or appeared."""
+        obstacles = self._obstacle_corners(t)
+        if self._solid_source is not obstacles:
+            self._solid_source = obstacles
+            self._solid = np.concatenate([obstacles, self._wall_corners], axis=0)
+        return self._solid
 
     @staticmethod
     def _footprint_clearance(footprint: np.ndarray, corners: np.ndarray) -> float:
