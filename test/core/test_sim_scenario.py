@@ -77,6 +77,8 @@ def test_ball_behind_obstacle_hides_and_reappears_for_a_robot_that_stays_behind(
     ('lighting', {'brightness': 'dark'}, 'lighting.brightness'),
     ('camera', {'noise': 2.0}, 'camera.noise'),
     ('colour_of_sky', 'blue', 'colour_of_sky'),
+    ('sonar', {'min_range': 5.0}, 'sonar'),
+    ('robot', {'start': {'x': 0.0, 'theta': 1.0, 'theta_deg': 30.0}}, 'robot.start.theta'),
 ])
 def test_a_bad_field_raises_an_error_naming_it(field, value, message):
     with pytest.raises(ScenarioError, match=message.replace('[', r'\[').replace(']', r'\]')):

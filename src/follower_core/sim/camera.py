@@ -158,7 +158,8 @@ class Camera:
         if cam[0] <= self.config.near:
             return BallProjection(math.nan, math.nan, math.nan, float(cam[0]), False, False)
         u, v = self.to_pixels(cam[None, :])[0]
-        in_view = bool(-0.5 <= u < self.config.width - 0.5 and -0.5 <= v < self.config.height - 0.5)
+        width, height = self.config.width, self.config.height
+        in_view = bool(-0.5 <= u < width - 0.5 and -0.5 <= v < height - 0.5)
         return BallProjection(float(u), float(v), float(self.f * radius / cam[0]),
                               float(cam[0]), in_view, in_view)
 

@@ -430,6 +430,14 @@ def _parse_mount(section: _Section, key: str, default: tuple) -> tuple[float, fl
     return section.vector(key, 3, list(default))
 
 
+def _build(source: str, where: str, cls: type, **fields: Any) -> Any:
+    """Construct a config dataclass, reporting its own validation errors as ScenarioError."""
+    try:
+        return cls(**fields)
+    except ValueError as error:
+        raise ScenarioError(f'{source}: field {where}: {error}') from None
+
+
 def parse_scenario(data: Any, source: str = '<scenario>') -> Scenario:
     """Validate a scenario mapping (as read from YAML) and build a :class:`Scenario`."""
     top = _Section(data, '', source)
@@ -476,7 +484,8 @@ def parse_scenario(data: Any, source: str = '<scenario>') -> Scenario:
 
     sonar_s = top.section('sonar')
     sd = SonarConfig()
-    sonar = SonarConfig(
+    sonar = _build(
+        source, 'sonar', SonarConfig,
         left_mount=_parse_mount(sonar_s, 'left_mount', sd.left_mount),
         right_mount=_parse_mount(sonar_s, 'right_mount', sd.right_mount),
         field_of_view=sonar_s.number('field_of_view', sd.field_of_view, 0.0, 3.0,
@@ -495,7 +504,8 @@ def parse_scenario(data: Any, source: str = '<scenario>') -> Scenario:
     hfov = cd.horizontal_fov
     if cam_s.has('horizontal_fov_deg'):
         hfov = math.radians(cam_s.number('horizontal_fov_deg', low=10.0, high=160.0))
-    camera = CameraConfig(
+    camera = _build(
+        source, 'camera', CameraConfig,
         horizontal_fov=hfov,
         mount_x=cam_s.number('mount_x', cd.mount_x, -1.0, 1.0),
         mount_y=cam_s.number('mount_y', cd.mount_y, -1.0, 1.0),
@@ -518,8 +528,9 @@ def parse_scenario(data: Any, source: str = '<scenario>') -> Scenario:
     cast = light_s.vector('colour_cast', 3, [1.0, 1.0, 1.0])
     if not all(0.0 <= g <= 3.0 for g in cast):
         raise light_s.fail('colour_cast', f'gains must be in [0, 3], got {list(cast)}')
-    lighting = Lighting(brightness=light_s.number('brightness', 1.0, 0.05, 3.0),
-                        colour_cast=cast, shadow_columns=shadow, shadow_factor=shadow_factor)
+    lighting = _build(source, 'lighting', Lighting,
+                      brightness=light_s.number('brightness', 1.0, 0.05, 3.0),
+                      colour_cast=cast, shadow_columns=shadow, shadow_factor=shadow_factor)
     light_s.done()
 
     ball = _parse_ball(top.section('ball')) if top.raw('ball') is not None else None

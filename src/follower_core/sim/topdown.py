@@ -148,10 +148,8 @@ def render_topdown(world: 'World', size_px: int = 600) -> np.ndarray:
         cv2.circle(image, centre, radius, (0, 0, 0) if visible else (0, 0, 255), 1,
                    cv2.LINE_AA, shift)
 
-    text = f't={world.time:5.2f} s  collisions={world.collision_count}'
+    text = f'{world.scenario.name}  t={world.time:5.2f} s  collisions={world.collision_count}'
     cv2.rectangle(image, (4, 4), (12 + 7 * len(text), 24), (255, 255, 255), -1)
     cv2.putText(image, text, (8, 19), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
                 (0, 0, 200) if world.collision_count else (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.putText(image, world.scenario.name, (8, height - 8), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                (80, 80, 80), 1, cv2.LINE_AA)
     return image

@@ -143,7 +143,10 @@ class World:
             if np.any(convex_overlap(self.model.footprint(*new_pose), corners)) and \
                     not np.any(convex_overlap(self.model.footprint(*self._pose), corners)):
                 low, high = 0.0, 1.0
-                for _ in range(_BISECTION_STEPS):
+                tiny = 0.5 ** _BISECTION_STEPS
+                first = arc_pose(*self._pose, tiny * ground[0], tiny * ground[1], separation)
+                pushing = bool(np.any(convex_overlap(self.model.footprint(*first), corners)))
+                for _ in range(0 if pushing else _BISECTION_STEPS):   # already at contact
                     mid = 0.5 * (low + high)
                     trial = arc_pose(*self._pose, mid * ground[0], mid * ground[1], separation)
                     if np.any(convex_overlap(self.model.footprint(*trial), corners)):
