@@ -129,3 +129,19 @@ def test_bad_inputs_raise_clear_errors():
     with pytest.raises(ValueError, match='overlaps'):
         World(quiet_scenario(obstacles=[{'centre': [0.0, 0.0], 'size': [0.1, 0.1]}]))
     assert np.isfinite(world.robot_pose).all()
+
+
+def test_moving_obstacles_follow_their_velocity_or_waypoints_and_can_hit_a_parked_robot():
+    cart = {'centre': [1.0, 0.0], 'size': [0.1, 0.1], 'velocity': [-0.2, 0.0]}
+    shuttle = {'centre': [2.0, 1.0], 'size': [0.1, 0.1], 'waypoints': [[3.0, 1.0]],
+               'speed': 0.5, 'loop': True}
+    world = World(quiet_scenario(obstacles=[cart, shuttle]))
+    world.step(1.0)
+    (_, cart_rect), (_, shuttle_rect) = world.active_obstacles()
+    assert cart_rect[:2] == pytest.approx((0.8, 0.0))
+    assert shuttle_rect[:2] == pytest.approx((2.5, 1.0))
+    world.step(2.0)
+    assert world.active_obstacles()[1][1][:2] == pytest.approx((2.5, 1.0))  # there and back
+    assert not world.collision                  # the cart (now at x = 0.4) is still coming
+    world.step(2.0)                             # it reaches the robot's front at t = 4.375 s
+    assert world.collision and world.collision_count == 1

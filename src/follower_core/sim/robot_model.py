@@ -124,7 +124,12 @@ class DiffDriveModel:
         return int(counts[0]) % modulus, int(counts[1]) % modulus
 
     def body_twist(self) -> tuple[float, float]:
-        """Body (v, omega) from the actual wheel speeds (eqs. 10-11 with the wheel radius)."""
+        """Body (v, omega) from the actual wheel speeds (eqs. 10-11).
+
+        The paper's eq. 10 averages wheel *rim* speeds while eq. 11 multiplies by R as if v_l,
+        v_r were wheel *angular* rates; with angular rates both need R:
+        v = R (w_l + w_r) / 2, omega = R (w_r - w_l) / L (consistent with eqs. 12-14).
+        """
         r, sep = self.robot.wheel_radius, self.robot.wheel_separation
         left, right = self.wheel_speed
         return r * (left + right) / 2.0, r * (right - left) / sep
