@@ -50,8 +50,8 @@ CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Ground truth: reliable, so both reliable and best-effort subscribers match.
 TRUTH_QOS = QoSProfile(depth=10)
-# Steps done in one timer callback at most when the executor fell behind the wall clock.
-MAX_CATCH_UP_STEPS = 10
+# Lag (in steps) behind the wall clock after which the pacing gives up catching up.
+MAX_LAG_STEPS = 20
 
 
 def sim_stamp(seconds: float):
@@ -143,7 +143,7 @@ class SimWorldNode(Node):
         self._wall_start: float | None = None     # set by the first timer callback
         self._steps_at_start = 0
         self._behind_warned = False
-        self.timer = self.create_timer(max(wall_step, 0.004), self._on_timer, clock=self._steady)
+        self.timer = self.create_timer(wall_step, self._on_timer, clock=self._steady)
         self._publish_clock()
         self._publish_truth()
         self.get_logger().info(
@@ -158,28 +158,33 @@ class SimWorldNode(Node):
 
     # -- stepping ---------------------------------------------------------------------------
     def _on_timer(self) -> None:
+        """One physics step when the wall clock says one is due.
+
+        One step per callback, never a burst: between two steps the executor runs the mock
+        drivers' clock updates and timers, so their sample times stay on the physics grid. When
+        the CPU cannot keep up the run gets slower than real_time_factor (warned once); it never
+        jumps the clock.
+        """
         if self.done.done() or self.finished:
             return
+        now = time.monotonic()
         if self._wall_start is None:
-            self._wall_start = time.monotonic()
-        elapsed = time.monotonic() - self._wall_start
-        due = self._steps_at_start + int(elapsed * self.real_time_factor * self.physics_rate)
-        todo = due - self.steps
-        if todo > MAX_CATCH_UP_STEPS:
-            # The CPU cannot keep up: run slower than asked instead of jumping the clock.
+            self._wall_start = now
+        due = self._steps_at_start + int((now - self._wall_start) * self.real_time_factor
+                                         * self.physics_rate)
+        if due <= self.steps:
+            return
+        if due - self.steps > MAX_LAG_STEPS:
             if not self._behind_warned:
                 self.get_logger().warning(
                     f'physics cannot keep up with real_time_factor {self.real_time_factor:g}: '
                     'the simulation runs slower than asked')
                 self._behind_warned = True
-            self._wall_start = time.monotonic()
-            self._steps_at_start = self.steps + MAX_CATCH_UP_STEPS
-            todo = MAX_CATCH_UP_STEPS
-        for _ in range(max(0, todo)):
-            self._step()
-            if self.finished:
-                self._finish()
-                return
+            self._wall_start = now
+            self._steps_at_start = self.steps
+        self._step()
+        if self.finished:
+            self._finish()
 
     def _step(self) -> None:
         with self.lock:

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import math
+import statistics
 import time
 
 import pytest
@@ -25,9 +26,17 @@ def _seconds(stamp) -> float:
 
 
 def _sim_rate(messages: list) -> float:
-    """Messages per simulated second, from the header stamps."""
+    """Messages per simulated second, from the spacing of the header stamps.
+
+    Sensor topics are best effort: a message the (busy) probe lost shows as a double gap, which
+    is left out, as long as such gaps stay rare.
+    """
     stamps = [_seconds(m.header.stamp) for m in messages]
-    return (len(stamps) - 1) / (stamps[-1] - stamps[0])
+    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+    typical = statistics.median(gaps)
+    kept = [gap for gap in gaps if 0.0 < gap <= 1.5 * typical]
+    assert len(kept) >= 0.8 * len(gaps), f'irregular stamps: {gaps}'
+    return 1.0 / statistics.fmean(kept)
 
 
 def _start_sim(ros: RosHarness, param_files: tuple = (), **params):
@@ -146,13 +155,14 @@ def test_real_time_factor_params_file_and_end_of_run_summary(ros: RosHarness, tm
     summary = tmp_path / 'summary.json'
     clock = ros.subscribe('/clock', Clock)
     images = ros.subscribe('/camera/image_raw', Image, qos_profile_sensor_data)
-    sim = _start_sim(ros, param_files=(camera_yaml,), real_time_factor=4.0, duration=12.0,
+    sim = _start_sim(ros, param_files=(camera_yaml,), real_time_factor=4.0, duration=24.0,
                      summary_file=str(summary))
     ros.wait_for_messages(clock, 1, timeout=30.0)
     ros.spin_for(0.3)
     wall0, sim0 = time.monotonic(), _clock_time(clock)
     ros.spin_for(1.5)
     wall1, sim1 = time.monotonic(), _clock_time(clock)
+    assert sim1 < 24.0, 'the run ended before the measurement (discovery took too long)'
     assert 2.5 <= (sim1 - sim0) / (wall1 - wall0) <= 5.0, (sim0, sim1, sim.output())
     # The in-process camera read its own section of the process's --params-file.
     assert _sim_rate(images) == pytest.approx(5.0, rel=0.1)
@@ -160,7 +170,7 @@ def test_real_time_factor_params_file_and_end_of_run_summary(ros: RosHarness, tm
     assert sim.wait(timeout=30.0) == 0, sim.output()
     assert 'scenario finished' in sim.output()
     result = json.loads(summary.read_text())
-    assert result['duration'] == pytest.approx(12.0, abs=0.02)
+    assert result['duration'] == pytest.approx(24.0, abs=0.02)
     assert {'collisions', 'min_clearance', 'final_ball_distance', 'path_length',
             'ball_reached'} <= set(result)
     assert result['collisions'] == 0 and result['path_length'] < 0.01   # nobody drove it
