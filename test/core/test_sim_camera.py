@@ -51,9 +51,9 @@ def test_glass_lets_the_camera_see_the_ball_while_the_sonars_see_the_glass():
     _, r = expected_pixel(1.0, 0.0, 0.2, 0.035)
     assert ball_pixels > 0.8 * math.pi * r * r
     assert world.ground_truth().ball_visible
-    # each sonar sits at x = 0.06 m, the pane's face is at x = 0.58 m; the nearest face point
-    # inside a cone aimed 0.35 rad outwards with a 0.13 rad half angle is at 0.22 rad
-    expected = (0.58 - 0.06) / math.cos(0.35 - 0.13)
+    # each sonar sits at x = 0.06 m, the pane's face is at x = 0.58 m; a cone aimed 0.1 rad
+    # outwards with a 0.13 rad half angle contains the perpendicular to the pane
+    expected = 0.58 - 0.06
     for _ in range(5):
         left, right = world.sonar_ranges()
         assert left == pytest.approx(expected, abs=0.03)
@@ -85,7 +85,7 @@ def test_sudden_obstacle_is_absent_before_its_time_and_present_after():
     changed = np.abs(after - before).sum(axis=2) > 30
     assert changed[:, 100:220].mean() > 0.3       # the box fills the middle of the view
     assert left_before > 2.0 and right_before > 2.0   # only the far walls
-    expected = (0.86 - 0.06) / math.cos(0.22)
+    expected = 0.86 - 0.06      # both cones contain the perpendicular to the box face
     assert left_after == pytest.approx(expected, abs=0.005)
     assert right_after == pytest.approx(expected, abs=0.005)
 

@@ -88,5 +88,5 @@ def test_noise_is_about_one_centimetre_and_missed_echoes_are_nan():
 def test_default_mounting_points_the_sonars_outwards():
     world = World(quiet_scenario())
     left, right = world.sonar_poses()
-    assert left[:2] == pytest.approx((0.06, 0.04)) and left[2] == pytest.approx(0.35)
-    assert right[:2] == pytest.approx((0.06, -0.04)) and right[2] == pytest.approx(-0.35)
+    assert left[:2] == pytest.approx((0.06, 0.04)) and left[2] == pytest.approx(0.10)
+    assert right[:2] == pytest.approx((0.06, -0.04)) and right[2] == pytest.approx(-0.10)

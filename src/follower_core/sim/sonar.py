@@ -23,8 +23,11 @@ MAX_RANGE = 4.0         # m
 class SonarConfig:
     """Mounting and noise of the two sonars; mounts are (x, y, yaw) in base_link (m, m, rad)."""
 
-    left_mount: tuple[float, float, float] = (0.06, 0.04, 0.35)
-    right_mount: tuple[float, float, float] = (0.06, -0.04, -0.35)
+    # Angled 0.1 rad outwards: the two 15-degree cones then cover the robot's own corridor
+    # from ~0.2 m on (an obstacle dead ahead is seen by both) while still telling left from
+    # right. Angled further out (e.g. 0.35 rad) they leave a blind wedge straight ahead.
+    left_mount: tuple[float, float, float] = (0.06, 0.04, 0.10)
+    right_mount: tuple[float, float, float] = (0.06, -0.04, -0.10)
     field_of_view: float = FIELD_OF_VIEW
     min_range: float = MIN_RANGE
     max_range: float = MAX_RANGE
