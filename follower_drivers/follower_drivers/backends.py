@@ -246,6 +246,10 @@ class SimMotor(MotorBackend):
 
 
 def _not_here(device: str, backend: str, available: tuple[str, ...]) -> BackendUnavailable:
+    if backend == 'sim':
+        return BackendUnavailable(
+            f'the {device} sim backend needs the simulated world: it runs only inside '
+            'sim_world, which starts the mock drivers itself')
     return BackendUnavailable(
         f'{device} backend {backend!r} is not implemented on this machine (device not found); '
         f'available: {list(available)} (the sim backend runs only inside sim_world, '

@@ -141,6 +141,7 @@ class SimWorldNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         wall_step = self.dt / self.real_time_factor
         self._wall_start: float | None = None     # set by the first timer callback
+        self._wall_origin = 0.0
         self._steps_at_start = 0
         self._behind_warned = False
         self.timer = self.create_timer(wall_step, self._on_timer, clock=self._steady)
@@ -169,13 +170,14 @@ class SimWorldNode(Node):
             return
         now = time.monotonic()
         if self._wall_start is None:
-            self._wall_start = now
+            self._wall_start = self._wall_origin = now
         due = self._steps_at_start + int((now - self._wall_start) * self.real_time_factor
                                          * self.physics_rate)
         if due <= self.steps:
             return
         if due - self.steps > MAX_LAG_STEPS:
-            if not self._behind_warned:
+            # Start-up (first renders, discovery) is slow: only a later lag is worth a warning.
+            if not self._behind_warned and now - self._wall_origin > 2.0:
                 self.get_logger().warning(
                     f'physics cannot keep up with real_time_factor {self.real_time_factor:g}: '
                     'the simulation runs slower than asked')

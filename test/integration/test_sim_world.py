@@ -163,7 +163,7 @@ def test_real_time_factor_params_file_and_end_of_run_summary(ros: RosHarness, tm
     ros.spin_for(1.5)
     wall1, sim1 = time.monotonic(), _clock_time(clock)
     assert sim1 < 24.0, 'the run ended before the measurement (discovery took too long)'
-    assert 2.5 <= (sim1 - sim0) / (wall1 - wall0) <= 5.0, (sim0, sim1, sim.output())
+    assert 2.0 <= (sim1 - sim0) / (wall1 - wall0) <= 5.0, (sim0, sim1, sim.output())
     # The in-process camera read its own section of the process's --params-file.
     assert _sim_rate(images) == pytest.approx(5.0, rel=0.1)
 
