@@ -180,3 +180,34 @@ def test_unknown_scenario_exits_1_with_a_clear_message(ros: RosHarness) -> None:
     sim = _start_sim(ros, scenario='no_such_world')
     assert sim.wait(timeout=30.0) == 1, sim.output()
     assert 'no_such_world' in sim.output() and 'cannot start' in sim.output()
+
+
+def test_in_process_mock_motor_driver_stops_the_simulated_wheels_when_destroyed(
+        ros: RosHarness) -> None:
+    from follower_drivers.sim_world_node import SimWorldNode, make_mock_drivers
+    world_node = SimWorldNode(context=ros.context)
+    drivers = make_mock_drivers(world_node, context=ros.context)
+    motor = drivers[2]
+    for node in (world_node, *drivers):
+        ros.executor.add_node(node)
+    try:
+        command = ros.publisher('/wheel/command', JointState)
+        ros.wait_for_subscribers(command)
+        world = world_node.world
+
+        def driving() -> bool:
+            command.publish(JointState(name=['left_wheel_joint', 'right_wheel_joint'],
+                                       velocity=[8.0, 8.0]))
+            return min(world.ground_truth().wheel_speeds) > 7.0
+
+        assert ros.spin_until(driving, 20.0), world.ground_truth()
+        ros.executor.remove_node(motor)
+        motor.destroy_node()
+        for _ in range(100):                 # 1 s of physics without any driver
+            world.step(0.01)
+        assert max(abs(s) for s in world.ground_truth().wheel_speeds) < 0.01
+    finally:
+        for node in (world_node, *drivers):
+            ros.executor.remove_node(node)
+            if node is not motor:
+                node.destroy_node()
