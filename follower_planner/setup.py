@@ -26,6 +26,7 @@ setup(
             'planner = follower_planner.planner_node:main',
             'teleop_keyboard = follower_planner.teleop_keyboard_node:main',
             'recorder = follower_planner.recorder_node:main',
+            'train_lstm = follower_planner.train_lstm:main',
         ],
     },
 )

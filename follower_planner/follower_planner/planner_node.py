@@ -2,10 +2,13 @@
 
 Every ``time_step`` (the paper's 0.5 s, section 5.6) the node assembles [left cm, right cm,
 x_angle px, close] with follower_core.planner_inputs (REP 117 ranges, the last x_angle while
-the ball is lost, section 3.3) and runs follower_core.planner_model on it. The thin adapter
-adds the safety rules of ARCHITECTURE.md: stale sonar or detector data, or any model error,
-publishes a zero twist and warns once per cause; a zero twist is published on shutdown; a
-missing or corrupt model file is a clear error and exit status 1.
+the ball is lost, section 3.3) and runs the model file's planner on it: the paper's MLPs
+(follower_core.planner_model, ``kind: "mlp"``) or the recurrent planner of its future work
+(section 6, follower_core.recurrent, ``kind: "lstm"``), whose state is reset whenever the
+inputs go stale or the model fails, since its memory would describe a world that is gone. The
+thin adapter adds the safety rules of ARCHITECTURE.md: stale sonar or detector data, or any
+model error, publishes a zero twist and warns once per cause; a zero twist is published on
+shutdown; a missing or corrupt model file is a clear error and exit status 1.
 
     ros2 run follower_planner planner --ros-args --params-file config/planner.yaml
 """
@@ -29,11 +32,13 @@ from sensor_msgs.msg import Range
 from std_msgs.msg import Bool
 
 from follower_core.planner_inputs import PlannerInputs, StaleInputs
-from follower_core.planner_model import FEATURE_NAMES, ModelFormatError, PlannerModel
+from follower_core.planner_model import FEATURE_NAMES, KIND_MLP, ModelFormatError
+from follower_core.planners import KINDS, MLPPlanner, load_planner
 
 PACKAGE = 'follower_planner'
 DEFAULT_MODEL = 'models/default_planner.json'
 BACKENDS = ('numpy', 'torch')
+PLANNER_KINDS = ('auto',) + KINDS
 
 
 class PlannerStartupError(RuntimeError):
@@ -59,20 +64,26 @@ def default_model_path() -> Path:
                                   'model; set the model_path parameter') from error
 
 
-def load_backend(model_path: Path, backend: str):
-    """The model and the object that predicts with it (numpy, or torch when asked for)."""
+def load_backend(model_path: Path, backend: str, planner_kind: str = 'auto'):
+    """The model and the stepping planner that runs it (follower_core.planners interface).
+
+    MLP files run on numpy, or on torch when asked for; LSTM files (section 6) on numpy only.
+    """
     try:
-        model = PlannerModel.load(model_path)
+        planner = load_planner(model_path, planner_kind)
     except ModelFormatError as error:
         raise PlannerStartupError(f'cannot use the planner model: {error}') from error
     if backend == 'numpy':
-        return model, model
+        return planner.model, planner
+    if planner.kind != KIND_MLP:
+        raise PlannerStartupError(f'backend "{backend}" is for MLP models only; the '
+                                  f'{planner.kind} model {model_path} runs on "numpy"')
     try:
         from follower_core.learning import TorchPlanner   # imports torch: only on request
     except ImportError as error:
         raise PlannerStartupError(f'backend "torch" needs torch, which is not importable: '
                                   f'{error}') from error
-    return model, TorchPlanner(model)
+    return planner.model, MLPPlanner(planner.model, TorchPlanner(planner.model))
 
 
 class PlannerNode(Node):
@@ -84,7 +95,12 @@ class PlannerNode(Node):
             description='planner model JSON file; empty: the installed '
                         'share/follower_planner/models/default_planner.json'))
         self.declare_parameter('backend', 'numpy', ParameterDescriptor(
-            description='inference backend: "numpy" (default, no torch import) or "torch"'))
+            description='inference backend: "numpy" (default, no torch import) or "torch" '
+                        '(MLP models only)'))
+        self.declare_parameter('planner_kind', 'auto', ParameterDescriptor(
+            description='expected model kind: "auto" (whatever the file holds), "mlp" '
+                        '(Tables 1/2) or "lstm" (section 6 recurrent planner); a file of '
+                        'another kind is refused'))
         self.time_step = _float_param(self, 'time_step', 0.5,
                                       'planning period, s (the paper: 0.5)', 0.01, 10.0)
         sensor_timeout = _float_param(
@@ -103,9 +119,18 @@ class PlannerNode(Node):
         backend = str(self.get_parameter('backend').value)
         if backend not in BACKENDS:
             raise PlannerStartupError(f'backend must be one of {BACKENDS}, got {backend!r}')
+        planner_kind = str(self.get_parameter('planner_kind').value)
+        if planner_kind not in PLANNER_KINDS:
+            raise PlannerStartupError(f'planner_kind must be one of {PLANNER_KINDS}, got '
+                                      f'{planner_kind!r}')
         path_text = str(self.get_parameter('model_path').value)
         model_path = Path(path_text).expanduser() if path_text else default_model_path()
-        self.model, self.predictor = load_backend(model_path, backend)
+        self.model, self.planner = load_backend(model_path, backend, planner_kind)
+        trained_step = getattr(self.model, 'time_step', None)
+        if trained_step is not None and abs(trained_step - self.time_step) > 1e-9:
+            self.get_logger().warn(
+                f'the {self.planner.kind} model was trained at a time step of {trained_step} s '
+                f'but time_step is {self.time_step} s: its memory will run at the wrong pace')
 
         self.inputs = PlannerInputs(sensor_timeout=sensor_timeout,
                                     initial_x_angle=initial_x_angle)
@@ -120,7 +145,7 @@ class PlannerNode(Node):
         self.create_subscription(Bool, '/ball/close', self.on_close, sensor)
         self.timer = self.create_timer(self.time_step, self.step)
         self.get_logger().info(
-            f'planner: model {model_path} ({backend} backend, trained on '
+            f'planner: {self.planner.kind} model {model_path} ({backend} backend, trained on '
             f'{self.model.training.get("dataset", "unknown data")!s:.80}), every '
             f'{self.time_step} s')
 
@@ -151,7 +176,7 @@ class PlannerNode(Node):
             self.stop(f'stale inputs: {reason}')
             return
         try:
-            v, omega = self.predictor.predict(*features)
+            v, omega = self.planner.step(features)
         except (ValueError, FloatingPointError) as error:
             self.stop(f'model error: {error}')
             return
@@ -172,6 +197,7 @@ class PlannerNode(Node):
         """Publish a zero twist and warn once per cause (the robot must not drive blind)."""
         self._warn_once(cause, f'{cause}; publishing a zero twist')
         self._stop_cause = cause
+        self.planner.reset()     # a recurrent planner starts afresh when inputs resume
         self.publish(0.0, 0.0)
 
     def _warn_once(self, cause: str, text: str) -> None:
