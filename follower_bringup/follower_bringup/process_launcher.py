@@ -18,10 +18,13 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
 from typing import Any, TextIO
+
+import yaml
 
 EXIT_OK = 0
 EXIT_NODE_FAILED = 1
@@ -36,7 +39,7 @@ class NodeSpec:
 
     package: str
     executable: str
-    name: str = ''   # the label of its log lines; the node names are the executables' own
+    name: str = ''   # node name (the executable's own by default) and label of its log lines
     param_files: list[Path] = dataclasses.field(default_factory=list)
     params: dict[str, Any] = dataclasses.field(default_factory=dict)
     extra_args: list[str] = dataclasses.field(default_factory=list)
@@ -74,14 +77,13 @@ class LaunchError(RuntimeError):
     """A launch could not be set up (missing package, executable or file)."""
 
 
-def _literal(value: Any) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    return str(value)
+def command_line(spec: NodeSpec, override_dir: Path) -> list[str]:
+    """The argv that starts a node: lib/<package>/<executable> --ros-args ...
 
-
-def command_line(spec: NodeSpec) -> list[str]:
-    """The argv that starts a node: lib/<package>/<executable> --ros-args ..."""
+    Overrides go into a node-keyed parameter file given last: a value in a node-keyed file
+    beats a command-line ``-p`` in rcl, whatever their order, so ``-p`` could not override the
+    package's own YAML.
+    """
     executable = package_prefix(spec.package) / 'lib' / spec.package / spec.executable
     if not os.access(executable, os.X_OK):
         raise LaunchError(f'executable {executable} not found (is {spec.package} built?)')
@@ -89,8 +91,11 @@ def command_line(spec: NodeSpec) -> list[str]:
     argv = [str(executable), '--ros-args']
     for path in spec.param_files:
         argv += ['--params-file', str(path)]
-    for key, value in spec.params.items():
-        argv += ['-p', f'{key}:={_literal(value)}']
+    if spec.params:
+        override = override_dir / f'{spec.name}_overrides.yaml'
+        override.write_text(yaml.safe_dump({spec.name: {'ros__parameters': dict(spec.params)}}),
+                            encoding='utf-8')
+        argv += ['--params-file', str(override)]
     return argv + spec.extra_args
 
 
@@ -119,6 +124,7 @@ class Launcher:
         self._threads: list[threading.Thread] = []
         self._print_lock = threading.Lock()
         self._stop_requested = threading.Event()
+        self._override_dir: tempfile.TemporaryDirectory | None = None
 
     def say(self, text: str) -> None:
         with self._print_lock:
@@ -132,7 +138,10 @@ class Launcher:
         stream.close()
 
     def start(self) -> None:
-        argvs = [(spec, command_line(spec)) for spec in self.specs]   # fail before starting any
+        self._override_dir = tempfile.TemporaryDirectory(prefix='follower_launch_')
+        override_dir = Path(self._override_dir.name)
+        # Resolve every command line before starting anything: fail early, start nothing.
+        argvs = [(spec, command_line(spec, override_dir)) for spec in self.specs]
         env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0')
         for spec, argv in argvs:
             process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -169,6 +178,9 @@ class Launcher:
                          f'{signal.Signals(escalation).name}; escalating')
         for thread in self._threads:
             thread.join(timeout=2.0)
+        if self._override_dir is not None:
+            self._override_dir.cleanup()
+            self._override_dir = None
 
     def run(self) -> int:
         """Start the graph, wait for the end, stop everything; return the exit status."""
