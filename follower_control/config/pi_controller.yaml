@@ -13,5 +13,5 @@ pi_controller:
     max_integral_v: 0.5         # m/s, limit of |ki_v * integral(e_v)| (anti-windup clamp)
     max_integral_omega: 2.0     # rad/s, limit of |ki_omega * integral(e_omega)|
     control_rate: 50.0          # Hz, timer rate of eqs. 5-9
-    cmd_vel_timeout: 0.5        # s without /cmd_vel -> desired zero, integrators reset
+    cmd_vel_timeout: 1.25       # s without /cmd_vel -> desired zero (2.5 planner time steps)
     odom_timeout: 0.5           # s without /odom -> zero wheel command (do not drive blind)

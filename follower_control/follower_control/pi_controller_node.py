@@ -49,8 +49,8 @@ PARAMETERS: dict[str, tuple[float, str, tuple[float, float]]] = {
                            'limit of |ki_omega * integral(e_omega)| in rad/s (0.001..100)',
                            (0.001, 100.0)),
     'control_rate': (50.0, 'rate of the control loop (eqs. 5-9) in Hz (1..1000)', (1.0, 1000.0)),
-    'cmd_vel_timeout': (0.5, 'no /cmd_vel for this long (s) -> desired zero, integrators reset '
-                             '(0.01..10)', (0.01, 10.0)),
+    'cmd_vel_timeout': (1.25, 'no /cmd_vel for this long (s) -> desired zero, integrators '
+                              'reset (0.01..10); above the planner time step', (0.01, 10.0)),
     'odom_timeout': (0.5, 'no /odom for this long (s) -> zero wheel command (0.01..10)',
                      (0.01, 10.0)),
     # Robot description: same names and defaults as follower_bringup/config/robot.yaml.
@@ -209,7 +209,10 @@ def main(args: list[str] | None = None) -> None:
     node = None
     try:
         node = PiControllerNode()
-        rclpy.spin(node)
+        # Spin with a wall-clock timeout: on sim time with /clock gone, rclpy.spin() would
+        # block in the wait set for ever and the Python Ctrl-C handler would never run.
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

@@ -15,4 +15,4 @@ sim_world:
     record_video: ''          # .avi path (MJPG) of the top-down view; empty: none
     video_rate: 10.0          # frames per simulated second of record_video
     summary_file: ''          # JSON summary path; empty: none
-    reach_distance: 0.4       # m, robot-ball distance counted as "ball reached"
+    reach_distance: 0.55      # m, robot centre to ball; the close flag (24 px) fires ~0.45 m

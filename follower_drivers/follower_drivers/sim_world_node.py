@@ -103,7 +103,7 @@ class SimWorldNode(Node):
                                   (1.0, 60.0))
         self.summary_file = declare(self, 'summary_file', '',
                                     'path of a JSON summary written at the end; empty: none')
-        self.reach_distance = declare(self, 'reach_distance', 0.4,
+        self.reach_distance = declare(self, 'reach_distance', 0.55,
                                       'robot-ball centre distance in m that counts as "ball '
                                       'reached" in the summary (0.05..5.0)', (0.05, 5.0))
 

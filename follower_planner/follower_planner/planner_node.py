@@ -234,7 +234,10 @@ def main(args: list[str] | None = None) -> int:
     status = 0
     try:
         node = PlannerNode()
-        rclpy.spin(node)
+        # Spin with a wall-clock timeout: on sim time with /clock gone, rclpy.spin() would
+        # block in the wait set for ever and the Python Ctrl-C handler would never run.
+        while rclpy.ok():
+            rclpy.spin_once(node, timeout_sec=0.2)
     except PlannerStartupError as error:
         rclpy.logging.get_logger('planner').fatal(str(error))
         status = 1
