@@ -26,6 +26,8 @@ setup(
             'planner = follower_planner.planner_node:main',
             'teleop_keyboard = follower_planner.teleop_keyboard_node:main',
             'recorder = follower_planner.recorder_node:main',
+            'generate_dataset = follower_planner.generate_dataset:main',
+            'train_planner = follower_planner.train_planner:main',
             'train_lstm = follower_planner.train_lstm:main',
         ],
     },

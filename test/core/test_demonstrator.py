@@ -11,8 +11,10 @@ def test_ball_left_turns_left_and_ball_right_turns_right():
     _, omega_left = demonstrate(FAR, FAR, 40.0, False)
     _, omega_right = demonstrate(FAR, FAR, 280.0, False)
     v_centre, omega_centre = demonstrate(FAR, FAR, 160.0, False)
-    assert omega_left > 0.5           # REP 103: counter-clockwise towards a ball on the left
-    assert omega_right < -0.5
+    # REP 103: counter-clockwise towards a ball on the left. Bound 0.3 rad/s (was 0.5): the
+    # steer gain was halved to 0.6 rad/s at the image edge after closed-loop tuning.
+    assert omega_left > 0.3
+    assert omega_right < -0.3
     assert omega_centre == pytest.approx(0.0)
     assert v_centre == pytest.approx(DemonstratorParams().cruise_speed)
 

@@ -1,9 +1,9 @@
-# A sudden obstacle (section 5.4, Figs. 15-16): at t = 4 s a box appears across the straight
+# A sudden obstacle (section 5.4, Figs. 15-16): at t = 2.5 s a box appears across the straight
 # line between the robot and the ball, about 0.3-0.4 m ahead of a robot that follows; it is
 # 0.5 m wide so that the outward-angled sonars see it (their cones leave a narrow blind wedge
 # straight ahead).
 name: sudden_obstacle
-description: A box appears at t = 4 s between the robot and the ball
+description: A box appears at t = 2.5 s between the robot and the ball
 duration: 22.0
 seed: 4
 world: {x_min: -0.5, x_max: 3.2, y_min: -1.2, y_max: 1.2}
@@ -16,5 +16,5 @@ ball:
     speed: 0.15
     pause: [1.5, 0.0, 0.0]
 obstacles:
-  - {name: sudden_box, centre: [0.85, -0.02], size: [0.08, 0.5], appear_at: 4.0,
+  - {name: sudden_box, centre: [0.85, -0.02], size: [0.08, 0.5], appear_at: 2.5,
      colour: brown}

@@ -1,0 +1,210 @@
+"""generate_dataset: simulated demonstrations (section 5.2) plus DAgger rounds -> a CSV.
+
+The paper's person drove the robot while inputs and the chosen (v, omega) were recorded every
+0.5 s; here :mod:`follower_core.demonstrator` drives random scenarios
+(:func:`follower_core.sim.random_scenario`) through :func:`follower_core.closed_loop.run_episode`,
+with execution noise (Gaussian noise on the executed v and omega and random perturbation
+segments) so that states off the expert's own path are visited; the label is always the clean
+demonstrator output for the observed features. Then DAgger (Ross et al., 2011): train the
+Table 1/2 networks on the aggregate, let the learned planner drive (mixed with the expert with
+probability beta**round), label the visited states with the demonstrator, aggregate.
+
+    generate_dataset --rows 5000 --dagger-rounds 2 --seed 0 --out demonstrations.csv
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from follower_core.closed_loop import (DEMONSTRATION_NOISE, NO_NOISE, ExecutionNoise, Policy,
+                                       TIME_STEP, demonstrator_policy, run_episode)
+from follower_core.datasets import Dataset, DatasetWriter, concatenate, episode_rows
+from follower_core.demonstrator import DemonstratorParams
+from follower_core.robot import RobotParams
+from follower_core.sim import load_scenario, random_scenario
+
+SHIPPED_TRAINING = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
+                    'ball_behind_obstacle')
+DAGGER_ROWS_FRACTION = 0.4     # rows gathered per DAgger round, fraction of --rows
+
+
+@dataclasses.dataclass
+class GenerationConfig:
+    """Everything that determines a generated dataset (recorded in its sidecar)."""
+
+    rows: int = 5000
+    seed: int = 0
+    dagger_rounds: int = 2
+    dagger_rows: int = 0          # 0: DAGGER_ROWS_FRACTION * rows per round
+    beta: float = 0.5             # expert share in DAgger round i is beta ** i
+    include_shipped: bool = False
+    noise: ExecutionNoise = DEMONSTRATION_NOISE
+    train_epochs: int = 300       # for the intermediate DAgger models
+    progress: bool = True
+
+
+def scenario_for(index: int, seed: int) -> Any:
+    """The index-th random training scenario: 1-4 obstacles, some glass, some sudden."""
+    rng = np.random.default_rng([seed, index, 7])
+    scenario_seed = int(seed * 100003 + index)
+    return random_scenario(scenario_seed, n_obstacles=int(rng.integers(1, 5)),
+                           ball_speed=float(rng.uniform(0.1, 0.18)),
+                           glass_probability=0.2, sudden_probability=0.15)
+
+
+def mixture_policy(expert: Policy, learner: Policy, beta: float,
+                   rng: np.random.Generator) -> Policy:
+    """DAgger's pi_i = beta pi* + (1 - beta) pi_hat: the expert acts with probability beta."""
+    def policy(features: np.ndarray) -> tuple[float, float]:
+        return expert(features) if rng.random() < beta else learner(features)
+    return policy
+
+
+def _bar(total: int, desc: str, enabled: bool) -> Any:
+    from tqdm import tqdm
+    return tqdm(total=total, desc=desc, unit='row', disable=None if enabled else True)
+
+
+def collect(config: GenerationConfig, writer: DatasetWriter, target_rows: int, driver: str,
+            policy_factory: Any, dagger_round: int, start_index: int, noise: ExecutionNoise,
+            robot: RobotParams, labeler: Policy) -> tuple[Dataset, int]:
+    """Run episodes until target_rows labelled rows; return them and the next scenario index."""
+    X_parts, y_parts, episode_ids, steps = [], [], [], []
+    index = start_index
+    gathered = 0
+    bar = _bar(target_rows, f'{driver} (round {dagger_round})', config.progress)
+    shipped = list(SHIPPED_TRAINING) if config.include_shipped else []
+    try:
+        while gathered < target_rows:
+            if shipped and index % 4 == 0:
+                scenario = load_scenario(shipped[(index // 4) % len(shipped)])
+                episode_seed = int(config.seed * 1000 + index)
+            else:
+                scenario = scenario_for(index, config.seed)
+                episode_seed = scenario.seed
+            policy = policy_factory(np.random.default_rng([config.seed, index, 11]))
+            episode = run_episode(scenario, policy, seed=episode_seed, labeler=labeler,
+                                  execution_noise=noise, robot=robot)
+            X, y = episode_rows(episode)
+            writer.add(X, y, scenario=scenario.name, seed=episode_seed, round=dagger_round,
+                       driver=driver, collisions=episode.collision_count)
+            X_parts.append(X)
+            y_parts.append(y)
+            episode_ids.append(np.full(X.shape[0], index))
+            steps.append(np.arange(X.shape[0]))
+            gathered += X.shape[0]
+            index += 1
+            bar.update(X.shape[0])
+    finally:
+        bar.close()
+    return Dataset(np.concatenate(X_parts), np.concatenate(y_parts),
+                   np.concatenate(episode_ids), np.concatenate(steps)), index
+
+
+def generate(config: GenerationConfig, out: Path, command_line: list[str] | None = None,
+             robot: RobotParams | None = None) -> Dataset:
+    """Demonstrations plus DAgger rounds written to ``out`` (CSV and sidecar); returns them."""
+    from follower_core.closed_loop import model_policy
+    from follower_core.learning import train_planner
+
+    if config.rows < 1 or config.dagger_rounds < 0 or not 0.0 <= config.beta <= 1.0:
+        raise ValueError('need rows >= 1, dagger_rounds >= 0 and 0 <= beta <= 1')
+    robot = robot or RobotParams()
+    params = DemonstratorParams()
+    expert = demonstrator_policy(params)
+    writer = DatasetWriter(out)
+    started = time.perf_counter()
+    aggregate, index = collect(config, writer, config.rows, 'demonstrator',
+                               lambda rng: expert, 0, 0, config.noise, robot, expert)
+    per_round = config.dagger_rows or max(1, int(math.ceil(DAGGER_ROWS_FRACTION * config.rows)))
+    rounds = []
+    for dagger_round in range(1, config.dagger_rounds + 1):
+        model, report = train_planner(aggregate.X, aggregate.y[:, 0], aggregate.y[:, 1],
+                                      seed=config.seed + dagger_round,
+                                      epochs=config.train_epochs, progress=config.progress,
+                                      dataset=f'DAgger round {dagger_round} aggregate')
+        learner = model_policy(model)
+        beta = config.beta ** dagger_round
+        new, index = collect(
+            config, writer, per_round, 'dagger', lambda rng: mixture_policy(expert, learner,
+                                                                            beta, rng),
+            dagger_round, index, NO_NOISE, robot, expert)
+        rounds.append({'round': dagger_round, 'beta': beta, 'rows': new.rows,
+                       'val_loss': {name: report.best_val_loss(name) for name in ('v', 'omega')}})
+        aggregate = concatenate([aggregate, new])
+    metadata = {
+        'source': 'simulation: follower_core.demonstrator through follower_core.closed_loop',
+        'generator': 'follower_planner generate_dataset',
+        'command_line': command_line if command_line is not None else sys.argv,
+        'config': {**{key: value for key, value in dataclasses.asdict(config).items()
+                      if key not in ('noise', 'progress')},
+                   'execution_noise': dataclasses.asdict(config.noise),
+                   'dagger_rows_per_round': per_round},
+        'dagger_rounds': rounds,
+        'demonstrator': dataclasses.asdict(params),
+        'robot': dataclasses.asdict(robot),
+        'time_step_s': TIME_STEP,
+        'label': 'clean demonstrator output for the observed features (never the noisy '
+                 'executed command)',
+        'generation_seconds': round(time.perf_counter() - started, 1),
+    }
+    writer.write(metadata)
+    return aggregate
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Command-line options (shared with train_planner --from-scratch)."""
+    parser = argparse.ArgumentParser(
+        prog='generate_dataset', description='Simulated demonstrations plus DAgger rounds '
+        'written as a section 5.2 demonstration CSV with its sidecar.')
+    add_generation_arguments(parser)
+    parser.add_argument('--out', type=Path, required=True, help='CSV to write')
+    return parser
+
+
+def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options that determine a dataset."""
+    parser.add_argument('--rows', type=int, default=5000,
+                        help='demonstrator rows before DAgger (paper: 5000)')
+    parser.add_argument('--seed', type=int, default=0, help='seed of everything')
+    parser.add_argument('--dagger-rounds', type=int, default=2)
+    parser.add_argument('--dagger-rows', type=int, default=0,
+                        help=f'rows per DAgger round (0: {DAGGER_ROWS_FRACTION} x --rows)')
+    parser.add_argument('--beta', type=float, default=0.5,
+                        help='expert share in DAgger round i is beta**i (0..1)')
+    parser.add_argument('--include-shipped', action='store_true',
+                        help='also drive the shipped scenarios (every 4th episode)')
+    parser.add_argument('--no-progress', action='store_true', help='no progress bars')
+
+
+def config_from_args(args: argparse.Namespace) -> GenerationConfig:
+    """GenerationConfig of parsed options."""
+    return GenerationConfig(rows=args.rows, seed=args.seed, dagger_rounds=args.dagger_rounds,
+                            dagger_rows=args.dagger_rows, beta=args.beta,
+                            include_shipped=args.include_shipped, progress=not args.no_progress)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``generate_dataset``."""
+    args = build_parser().parse_args(argv)
+    try:
+        dataset = generate(config_from_args(args), args.out,
+                           command_line=['generate_dataset'] + list(
+                               sys.argv[1:] if argv is None else argv))
+    except ValueError as error:
+        print(f'generate_dataset: {error}', file=sys.stderr)
+        return 1
+    print(f'wrote {dataset.rows} rows in {len(np.unique(dataset.episode))} episodes to '
+          f'{args.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
