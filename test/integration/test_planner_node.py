@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import time
+from pathlib import Path
 
 import pytest
 
@@ -151,3 +152,34 @@ def test_corrupt_model_file_is_a_clear_error_and_exit_1(ros: RosHarness, tmp_pat
     missing = start_planner(ros, model_path=str(tmp_path / 'absent.json'))
     assert missing.wait(timeout=20) == 1
     assert 'cannot read the model file' in missing.output()
+
+
+LSTM_MODEL = (Path(__file__).resolve().parents[2] / 'follower_planner' / 'models'
+              / 'lstm_planner.json')
+
+
+def test_lstm_model_steers_to_the_ball_stops_when_close_and_kind_is_checked(
+        ros: RosHarness) -> None:
+    """Section 6's recurrent planner, selected by its model file, drives like the MLPs."""
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    # The LSTM's memory runs at the pace it was trained at: the paper's 0.5 s.
+    planner = start_planner(ros, model_path=str(LSTM_MODEL), planner_kind='lstm',
+                            time_step=0.5)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    assert inputs.drive_until(lambda: len(cmd) >= 4 and cmd[-1].angular.z < -0.3,
+                              x_angle=290.0), ros.process_outputs()
+    assert 0.0 < cmd[-1].linear.x <= 1.0
+    assert inputs.drive_until(lambda: len(cmd) >= 4 and cmd[-1].angular.z > 0.3,
+                              x_angle=30.0), ros.process_outputs()
+    # Close ball straight ahead, also seen by both sonars (as in every recorded close step;
+    # a red circle with both sonars at 4 m never occurs in the demonstrations).
+    assert inputs.drive_until(lambda: abs(cmd[-1].linear.x) < 0.05
+                              and abs(cmd[-1].angular.z) < 0.1, left_m=1.2, right_m=1.2,
+                              x_angle=160.0, close=True)
+    assert 'lstm model' in planner.output()
+    # Asking for an MLP but giving the LSTM file is refused with a clear message.
+    wrong = start_planner(ros, model_path=str(LSTM_MODEL), planner_kind='mlp')
+    assert wrong.wait(timeout=20) == 1
+    assert "holds a 'lstm' model, but a 'mlp' model was asked for" in wrong.output()
