@@ -1,10 +1,11 @@
 # A sudden obstacle (section 5.4, Figs. 15-16): at t = 2.5 s a box appears across the straight
 # line between the robot and the ball, about 0.3-0.4 m ahead of a robot that follows; it is
 # 0.5 m wide so that the outward-angled sonars see it (their cones leave a narrow blind wedge
-# straight ahead).
+# straight ahead). It appears at 2.5 s (at 4 s it appeared on top of a robot that follows)
+# and the run lasts 26 s, time for the detour.
 name: sudden_obstacle
 description: A box appears at t = 2.5 s between the robot and the ball
-duration: 22.0
+duration: 26.0
 seed: 4
 world: {x_min: -0.5, x_max: 3.2, y_min: -1.2, y_max: 1.2}
 robot:

@@ -1,0 +1,68 @@
+"""generate_dataset and train_planner commands: files, reports, determinism, bad input."""
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / 'follower_planner'))
+
+from follower_core.datasets import load_dataset  # noqa: E402
+from follower_core.planner_model import PlannerModel  # noqa: E402
+from follower_core.recording import read_metadata  # noqa: E402
+from follower_planner import generate_dataset, train_planner  # noqa: E402
+
+SMALL = ['--rows', '40', '--dagger-rounds', '1', '--dagger-rows', '10', '--seed', '3',
+         '--no-progress']
+
+
+@pytest.fixture(scope='module')
+def small_dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp('data') / 'demo.csv'
+    assert generate_dataset.main(SMALL + ['--out', str(out)]) == 0
+    return out
+
+
+def test_generated_dataset_has_demonstrator_and_dagger_episodes(small_dataset):
+    data = load_dataset(small_dataset)
+    meta = read_metadata(small_dataset)
+    drivers = [episode['driver'] for episode in meta['episodes']]
+    assert data.rows >= 50 and 'demonstrator' in drivers and 'dagger' in drivers
+    assert meta['config']['seed'] == 3 and meta['command_line'][0] == 'generate_dataset'
+    assert meta['robot']['wheel_radius'] > 0 and meta['time_step_s'] == 0.5
+    assert np.all(data.step[data.episode == 0] == np.arange(np.sum(data.episode == 0)))
+    assert np.all(np.abs(data.y[:, 0]) <= 0.25) and np.all(data.X[:, 3] <= 1)
+
+
+def test_same_seed_gives_the_same_rows(tmp_path, small_dataset):
+    again = tmp_path / 'again.csv'
+    assert generate_dataset.main(SMALL + ['--out', str(again)]) == 0
+    np.testing.assert_array_equal(load_dataset(again).X, load_dataset(small_dataset).X)
+
+
+def test_train_planner_writes_model_report_and_figures(tmp_path, small_dataset):
+    out = tmp_path / 'model.json'
+    assert train_planner.main([str(small_dataset), '--out', str(out), '--epochs', '5',
+                               '--no-evaluate', '--no-progress']) == 0
+    model = PlannerModel.load(out)
+    assert model.networks['v'].layer_sizes == [4, 6, 6, 1]          # Table 1
+    assert model.networks['omega'].layer_sizes == [4, 6, 8, 1]      # Table 2
+    report = json.loads((tmp_path / 'model_report.json').read_text())
+    assert report['losses']['v']['paper_below'] == 0.10
+    assert report['losses']['omega']['paper_below'] == 0.0055
+    assert report['sudden_obstacle_sequence']['rows'] > 10
+    markdown = (tmp_path / 'model_report.md').read_text()
+    assert '< 0.0055' in markdown and 'train_planner' in markdown
+    for figure in ('model_loss.png', 'model_sudden_obstacle.png'):
+        assert (tmp_path / figure).stat().st_size > 10000
+
+
+def test_unreadable_demonstrations_are_a_clear_error(tmp_path, capsys):
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('a,b\n1,2\n')
+    assert train_planner.main([str(bad), '--out', str(tmp_path / 'm.json'),
+                               '--no-progress']) == 1
+    assert 'header must be' in capsys.readouterr().err
+    assert not (tmp_path / 'm.json').exists()
