@@ -157,7 +157,6 @@ class PiControllerNode(Node):
             if not self._cmd_stale:
                 self.get_logger().info('no /cmd_vel for more than cmd_vel_timeout: desired '
                                        'twist zero, integrators reset')
-                self.controller.reset()
                 self._cmd_stale = True
             desired = (0.0, 0.0)
         else:
@@ -167,6 +166,10 @@ class PiControllerNode(Node):
             self._stop_cause = None
         v_c, omega_c = self.controller.update(desired[0], desired[1], self.measured[0],
                                               self.measured[1], dt)          # eqs. 5-9
+        if self._cmd_stale:
+            # Held in reset while there is no command: braking towards zero must not wind up
+            # the integrators and bias the first command that arrives.
+            self.controller.reset()
         left, right = self.kinematics.wheel_speeds(v_c, omega_c)             # eq. 14
         left, right = limit_wheel_speeds(left, right, self.params['max_wheel_speed'])
         self._publish(left, right, v_c, omega_c, now)

@@ -21,6 +21,7 @@ from typing import Any
 
 import pytest
 import rclpy
+import yaml
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -155,15 +156,24 @@ class RosHarness:
     # -- processes ------------------------------------------------------------------------
     def start(self, package: str, executable: str, *, params: dict[str, Any] | None = None,
               param_files: tuple[str | Path, ...] = (), ros_args: tuple[str, ...] = (),
-              args: tuple[str, ...] = (), with_robot_yaml: bool = False) -> ManagedProcess:
-        """Start a built executable on this domain with parameter files and overrides."""
+              args: tuple[str, ...] = (), with_robot_yaml: bool = False,
+              node_name: str = '') -> ManagedProcess:
+        """Start a built executable on this domain with parameter files and overrides.
+
+        ``params`` apply to the node ``node_name`` (default: the executable's name).
+        """
         argv = [str(executable_path(package, executable)), *args]
         files = ([ROBOT_YAML] if with_robot_yaml else []) + [Path(p) for p in param_files]
         ros_argv: list[str] = []
         for path in files:
             ros_argv += ['--params-file', str(path)]
-        for name, value in (params or {}).items():
-            ros_argv += ['-p', f'{name}:={_param_literal(value)}']
+        if params:
+            # A node-keyed file entry beats a command-line -p in rcl, whatever the order, so
+            # the overrides go in a node-keyed file given after the package's own YAML.
+            override = self.tmp_path / f'{node_name or executable}_{len(self.processes)}.yaml'
+            override.write_text(yaml.safe_dump(
+                {node_name or executable: {'ros__parameters': dict(params)}}), encoding='utf-8')
+            ros_argv += ['--params-file', str(override)]
         ros_argv += list(ros_args)
         if ros_argv:
             argv += ['--ros-args', *ros_argv]
@@ -197,14 +207,6 @@ class RosHarness:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
-
-
-def _param_literal(value: Any) -> str:
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, (list, tuple)):
-        return '[' + ','.join(_param_literal(v) for v in value) + ']'
-    return str(value)
 
 
 @pytest.fixture
