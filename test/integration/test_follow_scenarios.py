@@ -1,0 +1,42 @@
+"""The whole follower through the full ROS graph in simulation (issue 5's "done when").
+
+The `sim` launcher starts sim_world (world + mock drivers), odometry, ball_detector, planner
+and pi_controller as separate processes with the shipped model. In each of the paper's
+environments and the sudden- and transparent-obstacle scenarios the robot must follow the
+ball, come to rest at the close distance with the red circle on, and touch no obstacle.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+from nav_msgs.msg import Odometry
+from std_msgs.msg import Bool
+
+from conftest import RosHarness
+
+SCENARIOS = ['env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle']
+
+
+@pytest.mark.parametrize('scenario', SCENARIOS)
+def test_robot_follows_the_ball_and_rests_at_it_without_touching_anything(
+        ros: RosHarness, scenario: str) -> None:
+    output = ros.tmp_path / 'run'
+    close_flags = ros.subscribe('/ball/close', Bool)
+    truth = ros.subscribe('/sim/ground_truth/odom', Odometry)
+    run = ros.start('follower_bringup', 'sim',
+                    args=('--scenario', scenario, '--real-time-factor', '1.5',
+                          '--output', str(output), '--no-video'))
+    ros.spin_until(lambda: run.returncode is not None, 240.0)
+    assert run.returncode == 0, run.output()[-6000:]
+    summary = json.loads((output / 'summary.json').read_text())
+
+    assert summary['collisions'] == 0, summary
+    assert summary['path_length'] > 1.0, summary            # it really followed the ball
+    assert summary['ball_reached'], summary                 # ends within reach of the ball
+    assert close_flags and all(flag.data for flag in close_flags[-5:]), \
+        'the detector does not show the red (close) circle at the end'
+    final = truth[-1].twist.twist
+    assert math.hypot(final.linear.x, final.linear.y) < 0.05, 'the robot is still driving'
+    assert abs(final.angular.z) < 0.2
