@@ -18,7 +18,8 @@ setup(
     zip_safe=False,
     maintainer='follower developers',
     maintainer_email='follower@example.com',
-    description='PI velocity controller node (eqs. 5-9) and differential-drive wheel commands (eq. 14).',
+    description=('PI velocity controller node (eqs. 5-9) and differential-drive wheel commands '
+                 '(eq. 14).'),
     license='MIT',
     entry_points={
         'console_scripts': [

@@ -18,7 +18,8 @@ setup(
     zip_safe=False,
     maintainer='follower developers',
     maintainer_email='follower@example.com',
-    description='Camera, ultrasonic, motor and encoder-odometry driver nodes, with simulated (mock) hardware backends.',
+    description=('Camera, ultrasonic, motor and encoder-odometry driver nodes, with simulated '
+                 '(mock) hardware backends.'),
     license='MIT',
     entry_points={
         'console_scripts': [

@@ -18,7 +18,8 @@ setup(
     zip_safe=False,
     maintainer='follower developers',
     maintainer_email='follower@example.com',
-    description='Ball detector node: HSV threshold, filters and HoughCircles on the camera stream (paper section 3.2).',
+    description=('Ball detector node: HSV threshold, filters and HoughCircles on the camera '
+                 'stream (paper section 3.2).'),
     license='MIT',
     entry_points={
         'console_scripts': [

@@ -19,7 +19,8 @@ setup(
     zip_safe=False,
     maintainer='follower developers',
     maintainer_email='follower@example.com',
-    description='Planner node: the two MLPs of Tables 1 and 2 turn ball and sonar readings into /cmd_vel; teleop, recorder and training tools.',
+    description=('Planner node: the two MLPs of Tables 1 and 2 turn ball and sonar readings into '
+                 '/cmd_vel; teleop, recorder and training tools.'),
     license='MIT',
     entry_points={
         'console_scripts': [

@@ -17,7 +17,8 @@ setup(
     zip_safe=False,
     maintainer='follower developers',
     maintainer_email='follower@example.com',
-    description='ROS-free library of the follower robot: the paper\'s algorithms and a simulated world.',
+    description=('ROS-free library of the follower robot: the paper\'s algorithms and a '
+                 'simulated world.'),
     license='MIT',
     entry_points={'console_scripts': []},
 )

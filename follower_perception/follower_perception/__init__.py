@@ -1,1 +1,3 @@
-"""Ball detector node: HSV threshold, filters and HoughCircles on the camera stream (paper section 3.2)."""
+"""Ball detector node: HSV threshold, filters and HoughCircles on the camera stream (paper section
+3.2).
+"""

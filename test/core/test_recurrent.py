@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from follower_core.learning import train_planner
-from follower_core.planner_model import ModelFormatError, PlannerModel
+from follower_core.planner_model import ModelFormatError
 from follower_core.planners import MLPPlanner, load_planner
 from follower_core.recurrent import LSTMPlanner, LSTMPlannerModel
 from follower_core.recurrent_training import (Episode, RecurrentNetwork, episode_losses,

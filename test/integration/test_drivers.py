@@ -17,9 +17,9 @@ VIDEO = '/work/shared/reference/real_video/yellow_ball_rolling.avi'
 
 def test_camera_publishes_320x240_bgr8_frames_at_the_frame_rate(ros: RosHarness) -> None:
     frames = ros.subscribe('/camera/image_raw', Image, qos_profile_sensor_data)
-    ros.start('follower_drivers', 'camera', param_files=(package_config(
-        'follower_drivers', 'camera.yaml'),), params={'backend': 'video', 'video_path': VIDEO,
-                                                       'frame_rate': 15.0})
+    ros.start('follower_drivers', 'camera',
+              param_files=(package_config('follower_drivers', 'camera.yaml'),),
+              params={'backend': 'video', 'video_path': VIDEO, 'frame_rate': 15.0})
     ros.wait_for_publishers('/camera/image_raw')
     ros.wait_for_messages(frames, 16, timeout=20.0)
     first = frames[-1]

@@ -238,4 +238,3 @@ def parse_yaml_values(text: str) -> Any:
     except yaml.YAMLError as error:
         raise ValueError(f'the message values are not valid YAML: {error}') from None
     return {} if data is None else data
-
