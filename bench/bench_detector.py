@@ -23,7 +23,8 @@ sys.path.insert(0, str(ROOT / 'src'))
 
 from follower_core.detection import BallDetector, DetectorParams, annotate  # noqa: E402
 
-VIDEO = Path('/work/shared/reference/real_video/yellow_ball_rolling.avi')
+VIDEO = (Path(__file__).resolve().parents[2] / 'shared' / 'reference' / 'real_video'
+         / 'yellow_ball_rolling.avi')
 RESULTS = ROOT / 'bench' / 'results'
 # Frames of yellow_ball_rolling.avi in which the ball is hidden behind the white occluder
 # (judged by eye from the contact sheet; the rest show at least part of the ball).

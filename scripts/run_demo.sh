@@ -9,4 +9,5 @@ bash scripts/setup.sh
 # shellcheck disable=SC1091
 source scripts/env.sh
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 101 ))}"
+echo "run_demo: ROS_DOMAIN_ID=$ROS_DOMAIN_ID (export it in another terminal to watch with ros2)"
 exec "$root/install/follower_bringup/lib/follower_bringup/sim" --scenario env1 "$@"

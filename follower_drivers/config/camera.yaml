@@ -9,4 +9,4 @@ camera:
     width: 320                # px, 16..4096
     height: 240               # px, 16..4096
     resize_mode: crop         # crop (centre-crop to 4:3 first) | stretch
-    frame_id: camera_link
+    frame_id: camera_link       # header.frame_id of the images

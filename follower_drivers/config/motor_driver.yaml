@@ -5,5 +5,5 @@ motor_driver:
     backend: gpio             # real hardware: not implemented on this machine; sim in sim_world
     command_timeout: 0.5      # s, 0.01..10: stop the wheels when commands stop
     encoder_rate: 50.0        # Hz, 1..1000
-    left_joint_name: left_wheel_joint
-    right_joint_name: right_wheel_joint
+    left_joint_name: left_wheel_joint  # JointState name of the left wheel
+    right_joint_name: right_wheel_joint  # JointState name of the right wheel

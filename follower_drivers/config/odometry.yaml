@@ -3,9 +3,9 @@
 # follower_bringup/config/robot.yaml (pass that file too).
 odometry:
   ros__parameters:
-    left_joint_name: left_wheel_joint
-    right_joint_name: right_wheel_joint
+    left_joint_name: left_wheel_joint  # JointState name of the left wheel in /wheel/encoders
+    right_joint_name: right_wheel_joint  # JointState name of the right wheel
     odom_frame_id: odom           # REP 105
-    base_frame_id: base_link
+    base_frame_id: base_link    # child_frame_id of /odom (REP 105)
     # variances of x, y, z (m^2), roll, pitch, yaw (rad^2); z/roll/pitch are not observed
-    pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]
+    pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]  # x, y, z, roll, pitch, yaw variances (m^2, rad^2); 1e6 = not measured

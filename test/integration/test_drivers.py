@@ -8,11 +8,11 @@ import pytest
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState
 
-from conftest import RosHarness, package_config
+from conftest import REAL_VIDEO, RosHarness, package_config
 from follower_drivers.backends import MotorBackend
 from follower_drivers.motor_driver_node import MotorDriverNode
 
-VIDEO = '/work/shared/reference/real_video/yellow_ball_rolling.avi'
+VIDEO = str(REAL_VIDEO)
 
 
 def test_camera_publishes_320x240_bgr8_frames_at_the_frame_rate(ros: RosHarness) -> None:
