@@ -20,7 +20,7 @@ VIDEO = str(REAL_VIDEO)
 STANDALONE = [
     ('follower_perception', 'ball_detector', 'ball_detector.yaml', {}),
     ('follower_planner', 'planner', 'planner.yaml', {}),
-    ('follower_planner', 'recorder', 'recorder.yaml', {}),
+    ('follower_planner', 'recorder', 'recorder.yaml', {'output_path': '{tmp}/demo.csv'}),
     ('follower_control', 'pi_controller', 'pi_controller.yaml', {}),
     ('follower_drivers', 'odometry', 'odometry.yaml', {}),
     ('follower_drivers', 'camera', 'camera.yaml', {'backend': 'video', 'video_path': VIDEO}),
@@ -60,6 +60,8 @@ def _config(package: str, name: str) -> Path:
                          ids=[entry[1] for entry in STANDALONE])
 def test_node_starts_alone_and_shows_described_parameters(
         ros: RosHarness, package: str, executable: str, config: str, params: dict) -> None:
+    params = {name: value.format(tmp=ros.tmp_path) if isinstance(value, str) else value
+              for name, value in params.items()}
     process = ros.start(package, executable, with_robot_yaml=True, params=params,
                         param_files=(_config(package, config),))
     assert ros.spin_until(lambda: executable in ros.node.get_node_names(), 20.0), \
