@@ -212,9 +212,11 @@ def _finite_array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
     return array
 
 
-def _parse(data: Any, source: str) -> tuple[np.ndarray, np.ndarray, dict[str, MLPNetwork],
-                                            dict[str, Any]]:
-    """Validate a model document; return (mean, scale, networks, training)."""
+def parse_header(data: Any, source: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """Validate what every planner model file shares (format, version, kind, features, scaler).
+
+    Returns the scaler's (mean, scale); raises ModelFormatError naming the problem.
+    """
     if not isinstance(data, dict):
         raise ModelFormatError(f'{source}: the model file must hold a JSON object')
     fmt = _require(data, 'format', source, str)
@@ -224,17 +226,14 @@ def _parse(data: Any, source: str) -> tuple[np.ndarray, np.ndarray, dict[str, ML
     if version != FORMAT_VERSION:
         raise ModelFormatError(f'{source}: unsupported format version {version} '
                                f'(this code reads version {FORMAT_VERSION})')
-    kind = _require(data, 'kind', source, str)
-    if kind != KIND_MLP:
-        raise ModelFormatError(f'{source}: unknown model kind {kind!r} (supported: '
-                               f'{KIND_MLP!r})')
-
+    found_kind = _require(data, 'kind', source, str)
+    if found_kind != kind:
+        raise ModelFormatError(f'{source}: model kind is {found_kind!r}, expected {kind!r}')
     features = _require(data, 'features', source, list)
     got = [(f.get('name'), f.get('unit')) if isinstance(f, dict) else f for f in features]
     want = [(name, unit) for name, unit, _ in FEATURES]
     if got != want:
         raise ModelFormatError(f'{source}: wrong feature order or units {got}, expected {want}')
-
     scaler = _require(data, 'scaler', source, dict)
     if scaler.get('type') != 'standard':
         raise ModelFormatError(f'{source}: scaler.type must be "standard", '
@@ -246,7 +245,13 @@ def _parse(data: Any, source: str) -> tuple[np.ndarray, np.ndarray, dict[str, ML
                           f'{source}: scaler.scale')
     if np.any(scale <= 0):
         raise ModelFormatError(f'{source}: scaler.scale must be positive, got {scale.tolist()}')
+    return mean, scale
 
+
+def _parse(data: Any, source: str) -> tuple[np.ndarray, np.ndarray, dict[str, MLPNetwork],
+                                            dict[str, Any]]:
+    """Validate a model document; return (mean, scale, networks, training)."""
+    mean, scale = parse_header(data, source, KIND_MLP)
     networks_doc = _require(data, 'networks', source, dict)
     networks = {}
     for name in NETWORK_NAMES:

@@ -29,7 +29,7 @@ import numpy as np
 # The MLP module's validators are reused so both kinds of file fail with the same messages.
 from follower_core.planner_model import (FEATURE_NAMES, FEATURES, FORMAT_NAME, FORMAT_VERSION,
                                          NETWORK_NAMES, OUTPUT_UNITS, ModelFormatError,
-                                         _finite_array, _require)
+                                         _finite_array, _require, parse_header)
 
 KIND_LSTM = 'lstm'
 GATES = ('i', 'f', 'g', 'o')          # torch's gate order in weight_ih / weight_hh rows
@@ -243,34 +243,7 @@ def _network_to_dict(net: LSTMNetwork) -> dict[str, Any]:
 def _parse(data: Any, source: str) -> tuple[np.ndarray, np.ndarray, dict[str, LSTMNetwork],
                                             float, dict[str, Any]]:
     """Validate an LSTM model document; return (mean, scale, networks, time_step, training)."""
-    if not isinstance(data, dict):
-        raise ModelFormatError(f'{source}: the model file must hold a JSON object')
-    fmt = _require(data, 'format', source, str)
-    if fmt != FORMAT_NAME:
-        raise ModelFormatError(f'{source}: format is {fmt!r}, expected {FORMAT_NAME!r}')
-    version = _require(data, 'version', source, int)
-    if version != FORMAT_VERSION:
-        raise ModelFormatError(f'{source}: unsupported format version {version} '
-                               f'(this code reads version {FORMAT_VERSION})')
-    kind = _require(data, 'kind', source, str)
-    if kind != KIND_LSTM:
-        raise ModelFormatError(f'{source}: model kind is {kind!r}, expected {KIND_LSTM!r}')
-    features = _require(data, 'features', source, list)
-    got = [(f.get('name'), f.get('unit')) if isinstance(f, dict) else f for f in features]
-    want = [(name, unit) for name, unit, _ in FEATURES]
-    if got != want:
-        raise ModelFormatError(f'{source}: wrong feature order or units {got}, expected {want}')
-    scaler = _require(data, 'scaler', source, dict)
-    if scaler.get('type') != 'standard':
-        raise ModelFormatError(f'{source}: scaler.type must be "standard", '
-                               f'got {scaler.get("type")!r}')
-    n = len(FEATURES)
-    mean = _finite_array(_require(scaler, 'mean', f'{source}: scaler', list), (n,),
-                         f'{source}: scaler.mean')
-    scale = _finite_array(_require(scaler, 'scale', f'{source}: scaler', list), (n,),
-                          f'{source}: scaler.scale')
-    if np.any(scale <= 0):
-        raise ModelFormatError(f'{source}: scaler.scale must be positive, got {scale.tolist()}')
+    mean, scale = parse_header(data, source, KIND_LSTM)
     time_step = _require(data, 'time_step', source, (int, float))
     if not (math.isfinite(time_step) and time_step > 0):
         raise ModelFormatError(f'{source}: time_step must be a positive number of seconds, '

@@ -135,7 +135,7 @@ def corrupt(doc, how):
     ('unknown version', 'unsupported format version 99'),
     ('unknown activation', "unknown activation 'tanh'"),
     ('missing scaler', "missing key 'scaler'"),
-    ('unknown kind', "unknown model kind 'lstm'"),
+    ('unknown kind', "model kind is 'lstm', expected 'mlp'"),
     ('zero scale', 'scale must be positive'),
 ])
 def test_corrupt_model_files_name_the_problem(model, tmp_path, how, message):
