@@ -138,13 +138,11 @@ def train_planner(X: np.ndarray, y_v: np.ndarray, y_omega: np.ndarray, seed: int
     nets = {'v': build_v_network(), 'omega': build_omega_network()}
     losses = {'v': nn.L1Loss(), 'omega': nn.MSELoss()}
     optims = {name: torch.optim.Adam(net.parameters(), lr=lr) for name, net in nets.items()}
-    best = {name: (math.inf, 0, _state(net)) for name, net in nets.items()}
-    history: dict[str, dict[str, list[float]]] = {
-        'train': {'v': [], 'omega': []}, 'val': {'v': [], 'omega': []}}
+    stopping = EarlyStopping(nets, patience, epochs, progress, 'train planner')
+    history = stopping.history
 
     previous_threads = torch.get_num_threads()
     torch.set_num_threads(1)
-    bar = _progress_bar(epochs, progress)
     epoch = 0
     try:
         for epoch in range(1, epochs + 1):
@@ -163,27 +161,18 @@ def train_planner(X: np.ndarray, y_v: np.ndarray, y_omega: np.ndarray, seed: int
             with torch.no_grad():
                 for name, net in nets.items():
                     net.eval()
-                    history['train'][name].append(sums[name] / shuffled.size)
                     val = float(losses[name](net(z[val_idx]), targets[name][val_idx]))
-                    history['val'][name].append(val)
-                    if val < best[name][0]:
-                        best[name] = (val, epoch, _state(net))
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(v_val=f'{history["val"]["v"][-1]:.4f}',
-                                omega_val=f'{history["val"]["omega"][-1]:.5f}')
-            if all(epoch - best[name][1] >= patience for name in nets):
+                    stopping.record(epoch, name, net, sums[name] / shuffled.size, val)
+            if stopping.end_epoch(epoch):
                 break
     finally:
         torch.set_num_threads(previous_threads)
-        if bar is not None:
-            bar.close()
+        stopping.close()
 
-    for name, net in nets.items():
-        net.load_state_dict(best[name][2])
+    stopping.restore(nets)
     report = TrainingReport(
         seed=seed, rows_train=int(train_idx.size), rows_val=int(val_idx.size),
-        epochs_run=epoch, best_epoch={name: best[name][1] for name in nets},
+        epochs_run=epoch, best_epoch=stopping.best_epoch,
         train_loss=history['train'], val_loss=history['val'],
         loss_names={'v': 'mae', 'omega': 'mse'})
     training = {
@@ -203,16 +192,57 @@ def train_planner(X: np.ndarray, y_v: np.ndarray, y_omega: np.ndarray, seed: int
     return model, report
 
 
+class EarlyStopping:
+    """Per network: loss history, and the weights of the lowest validation loss so far.
+
+    Training stops once no network improved for ``patience`` epochs; ``restore`` then loads
+    each network's best weights (section 5.4's "loss converges", without over-fitting).
+    """
+
+    def __init__(self, nets: dict[str, nn.Module], patience: int, epochs: int,
+                 progress: bool, description: str) -> None:
+        self.patience = patience
+        self.history: dict[str, dict[str, list[float]]] = {
+            'train': {name: [] for name in nets}, 'val': {name: [] for name in nets}}
+        self._best = {name: (math.inf, 0, _state(net)) for name, net in nets.items()}
+        self._bar = None
+        if progress:
+            from tqdm import tqdm
+            # disable=None: draw the bar on a terminal only, not into logs and pipes.
+            self._bar = tqdm(total=epochs, desc=description, unit='epoch', leave=False,
+                             disable=None)
+
+    def record(self, epoch: int, name: str, net: nn.Module, train_loss: float,
+               val_loss: float) -> None:
+        self.history['train'][name].append(train_loss)
+        self.history['val'][name].append(val_loss)
+        if val_loss < self._best[name][0]:
+            self._best[name] = (val_loss, epoch, _state(net))
+
+    def end_epoch(self, epoch: int) -> bool:
+        """Update the progress bar; True when every network stopped improving."""
+        if self._bar is not None:
+            self._bar.update(1)
+            self._bar.set_postfix(v_val=f'{self.history["val"]["v"][-1]:.4f}',
+                                  omega_val=f'{self.history["val"]["omega"][-1]:.5f}')
+        return all(epoch - best_epoch >= self.patience
+                   for _, best_epoch, _ in self._best.values())
+
+    @property
+    def best_epoch(self) -> dict[str, int]:
+        return {name: best[1] for name, best in self._best.items()}
+
+    def restore(self, nets: dict[str, nn.Module]) -> None:
+        for name, net in nets.items():
+            net.load_state_dict(self._best[name][2])
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
 def _state(net: nn.Module) -> dict[str, torch.Tensor]:
     return {key: value.detach().clone() for key, value in net.state_dict().items()}
-
-
-def _progress_bar(total: int, enabled: bool) -> Any:
-    if not enabled:
-        return None
-    from tqdm import tqdm
-    # disable=None: draw the bar on a terminal only, not into logs and pipes.
-    return tqdm(total=total, desc='train planner', unit='epoch', leave=False, disable=None)
 
 
 def software_versions() -> dict[str, str]:

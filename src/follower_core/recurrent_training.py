@@ -31,7 +31,7 @@ import torch
 from torch import nn
 
 from follower_core.demonstrator import DemonstratorParams, demonstrate_batch
-from follower_core.learning import fit_scaler, software_versions
+from follower_core.learning import EarlyStopping, fit_scaler, software_versions
 from follower_core.planner_model import FEATURES, NETWORK_NAMES, OUTPUT_UNITS
 from follower_core.recording import COLUMNS, INPUT_COLUMNS
 from follower_core.recurrent import LSTMNetwork, LSTMPlannerModel
@@ -265,18 +265,12 @@ def train_lstm_planner(episodes: Sequence[Episode], seed: int = 0, hidden_size: 
     torch.manual_seed(seed)
     nets = {name: RecurrentNetwork(hidden_size) for name in NETWORK_NAMES}
     optims = {name: torch.optim.Adam(net.parameters(), lr=lr) for name, net in nets.items()}
-    best = {name: (math.inf, 0, _state(net)) for name, net in nets.items()}
-    history: dict[str, dict[str, list[float]]] = {
-        'train': {n: [] for n in NETWORK_NAMES}, 'val': {n: [] for n in NETWORK_NAMES}}
+    stopping = EarlyStopping(nets, patience, epochs, progress, 'train LSTM planner')
+    history = stopping.history
     z_val, y_val, m_val = _padded(val_eps, mean, scale)
 
     previous_threads = torch.get_num_threads()
     torch.set_num_threads(1)
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=epochs, desc='train LSTM planner', unit='epoch', leave=False,
-                   disable=None)
     epoch = 0
     try:
         for epoch in range(1, epochs + 1):
@@ -306,30 +300,21 @@ def train_lstm_planner(episodes: Sequence[Episode], seed: int = 0, hidden_size: 
             with torch.no_grad():
                 for column, name in enumerate(NETWORK_NAMES):
                     net = nets[name].eval()
-                    history['train'][name].append(sums[name] / weight)
                     out, _ = net(z_val)
                     val = float(_masked_loss(name, out, y_val[..., column], m_val))
-                    history['val'][name].append(val)
-                    if val < best[name][0]:
-                        best[name] = (val, epoch, _state(net))
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(v_val=f'{history["val"]["v"][-1]:.4f}',
-                                omega_val=f'{history["val"]["omega"][-1]:.5f}')
-            if all(epoch - best[name][1] >= patience for name in nets):
+                    stopping.record(epoch, name, net, sums[name] / weight, val)
+            if stopping.end_epoch(epoch):
                 break
     finally:
         torch.set_num_threads(previous_threads)
-        if bar is not None:
-            bar.close()
+        stopping.close()
 
-    for name, net in nets.items():
-        net.load_state_dict(best[name][2])
+    stopping.restore(nets)
     report = RecurrentTrainingReport(
         seed=seed, train_episodes=train_idx.tolist(), val_episodes=val_idx.tolist(),
         rows_train=int(sum(e.X.shape[0] for e in train_eps)),
         rows_val=int(sum(e.X.shape[0] for e in val_eps)), epochs_run=epoch,
-        best_epoch={name: best[name][1] for name in nets},
+        best_epoch=stopping.best_epoch,
         train_loss=history['train'], val_loss=history['val'])
     training = {
         'dataset': dataset, 'episodes': len(episodes),
@@ -348,10 +333,6 @@ def train_lstm_planner(episodes: Sequence[Episode], seed: int = 0, hidden_size: 
     model = to_lstm_model(nets, mean, scale, time_step, training, v_max=v_max,
                           omega_max=omega_max)
     return model, report
-
-
-def _state(net: nn.Module) -> dict[str, torch.Tensor]:
-    return {key: value.detach().clone() for key, value in net.state_dict().items()}
 
 
 def to_lstm_model(nets: dict[str, RecurrentNetwork], mean: np.ndarray, scale: np.ndarray,
