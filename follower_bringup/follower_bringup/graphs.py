@@ -68,12 +68,22 @@ def sim_graph(scenario: str, *, real_time_factor: float = 1.0, seed: int = -1,
     return specs
 
 
-def robot_graph(*, camera_device: str = '', model_path: str = '') -> list[NodeSpec]:
-    """The full graph on the real drivers (camera, sonars, motors)."""
+def robot_graph(*, camera_device: str = '', video_file: str = '',
+                model_path: str = '') -> list[NodeSpec]:
+    """The full graph on the real drivers (camera, sonars, motors).
+
+    The camera is a V4L2 device (``camera_device``, default from camera.yaml) or, to replay
+    footage, a video file (``video_file``).
+    """
+    camera: dict[str, Any] = {}
+    if camera_device:
+        camera = {'backend': 'v4l2', 'device': camera_device}
+    if video_file:
+        camera = {'backend': 'video', 'video_path': video_file}
     specs = []
     for _, exe, _ in DRIVER_NODES:
-        params = {'device': camera_device} if exe == 'camera' and camera_device else None
-        specs.append(node_spec(exe, sim_time=False, params=params))
+        specs.append(node_spec(exe, sim_time=False,
+                               params=camera if exe == 'camera' else None))
     for _, exe, _ in PROCESSING_NODES:
         params = {'model_path': model_path} if exe == 'planner' and model_path else None
         specs.append(node_spec(exe, sim_time=False, params=params))
