@@ -84,3 +84,15 @@ def test_unknown_node_is_a_clear_usage_error(ros: RosHarness) -> None:
     launcher = ros.start('follower_bringup', 'launch_nodes', args=('no_such_node',))
     assert launcher.wait(timeout=30.0) == 2
     assert "invalid choice: 'no_such_node'" in launcher.output()
+
+
+def test_robot_graph_without_sonar_hardware_stops_cleanly_and_says_why(ros: RosHarness) -> None:
+    from conftest import REAL_VIDEO
+    launcher = ros.start('follower_bringup', 'robot', args=('--video', str(REAL_VIDEO)))
+    pids = _started_pids(launcher, 7, ros)
+    assert launcher.wait(timeout=60.0) == 1, launcher.output()
+    output = launcher.output()
+    assert "ultrasonic backend 'gpio' is not implemented" in output \
+        or "motor_driver backend 'gpio' is not implemented" in output, output
+    assert 'exited with status 1; stopping the other nodes' in output
+    assert _wait_gone(list(pids.values()), 5.0) == [], output
