@@ -8,8 +8,9 @@ the feature space, labelled by :mod:`follower_core.demonstrator`, and fitted wit
 so the model has never seen its own mistakes; a model trained on simulated demonstrations
 (with DAgger) is meant to replace it.
 
-Writes ``models/default_planner.json`` and ``models/default_planner_report.md`` next to this
-package (source tree); re-run ``bash scripts/setup.sh`` to install them.
+Writes the model given by the required ``--out`` and ``<out stem>_report.md`` next to it. It
+never writes the shipped ``models/default_planner.json`` unless asked to explicitly: that
+model is made by ``train_planner --from-scratch --seed 0`` (docs/learning.md).
 """
 from __future__ import annotations
 
@@ -21,7 +22,6 @@ import numpy as np
 from follower_core.demonstrator import DemonstratorParams, demonstrate_batch
 from follower_core.learning import TrainingReport, train_planner
 
-MODELS = Path(__file__).resolve().parents[1] / 'models'
 PAPER_LOSS = {'v': 0.10, 'omega': 0.0055}     # section 5.4: losses converge below these
 
 
@@ -84,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--rows', type=int, default=5000)
     parser.add_argument('--seed', type=int, default=0)
-    parser.add_argument('--out', type=Path, default=MODELS / 'default_planner.json')
+    parser.add_argument('--out', type=Path, required=True,
+                        help='model JSON to write (required, so that a bare run never '
+                             'overwrites the shipped model)')
     args = parser.parse_args(argv)
 
     params = DemonstratorParams()

@@ -34,16 +34,22 @@ class DemonstratorParams:
 
     image_width_px: float = 320.0         # frame width, section 5.3 (x_angle 0..320)
     cruise_speed: float = 0.2             # m/s, forward speed with a centred ball, clear path
-    # Gains tuned in closed loop (follower_core.closed_loop) with the 0.5 s planning step: a ball
-    # at the image edge is ~0.5 rad off, so 1.2 rad/s would turn it all in one step (deadbeat)
-    # and, with the PI lag, oscillate; 0.6 halves that.
-    steer_gain: float = 0.6               # rad/s of omega with the ball at the image edge
+    # Gains tuned in closed loop (follower_core.closed_loop, bench/bench_closed_loop.py) with the
+    # 0.5 s planning step: a ball at the image edge is ~0.5 rad off, so 1.2 rad/s would turn it
+    # all in one step (deadbeat) and, with the PI lag, oscillate. 0.4 (was 0.6) turns back
+    # towards the ball more slowly after an obstacle has left the sonar cones, so the robot
+    # has moved past the obstacle's end before its side swings into it (the glass pane and
+    # slalom collisions of the 0.6 setting).
+    steer_gain: float = 0.4               # rad/s of omega with the ball at the image edge
     max_angular_speed: float = 1.5        # rad/s, |omega| bound of the expert
     turn_slowdown: float = 0.6            # fraction of v lost at |omega| = max_angular_speed
     obstacle_slowdown: float = 0.5        # fraction of v lost with an obstacle at stop distance
-    avoid_gain: float = 1.0               # rad/s of turning away at full nearness difference
-    escape_gain: float = 0.6              # rad/s of turning to the freer side when boxed in
-    escape_difference_cm: float = 20.0    # distance difference that gives the full escape turn
+    # A human keeps a margin: turn away decisively (2.0, was 1.0) and, boxed in, pick a side
+    # quickly instead of creeping towards the obstacle (1.2 rad/s at 10 cm difference, was
+    # 0.6 rad/s at 20 cm: the robot crept for 5 s in front of the glass pane).
+    avoid_gain: float = 2.0               # rad/s of turning away at full nearness difference
+    escape_gain: float = 1.2              # rad/s of turning to the freer side when boxed in
+    escape_difference_cm: float = 10.0    # distance difference that gives the full escape turn
     escape_ball_weight: float = 0.5       # boxed in: preference for the ball's side (0..1)
     escape_left_bias: float = 0.2         # boxed in, symmetric, ball centred: turn left (CCW)
     avoid_distance_cm: float = 80.0       # obstacles nearer than this are avoided
