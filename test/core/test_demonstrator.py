@@ -56,6 +56,23 @@ def test_boxed_in_stops_forward_motion_and_turns_to_the_freer_side():
     assert abs(omega) > 0.1
 
 
+def test_obstacle_dead_ahead_with_the_ball_behind_it_gets_a_decisive_turn_not_a_creep():
+    # A pane 35-40 cm ahead seen by both sonars, 5 cm nearer on the left, ball slightly
+    # right: the expert turns right at a useful rate instead of creeping towards the pane
+    # (the old 0.13 rad/s led to the glass-pane collision).
+    v, omega = demonstrate(35.0, 40.0, 180.0, False)
+    assert v < 0.05
+    assert omega < -0.3
+
+
+def test_ball_steering_turns_back_gently_when_the_path_is_clear():
+    # Ball at the right image edge, nothing near: turn towards it, but slower than one
+    # planner step (0.5 s) would need to centre it, so the robot does not swing into an
+    # obstacle that just left the sonar cones.
+    _, omega = demonstrate(FAR, FAR, 320.0, False)
+    assert -0.6 < omega < -0.2
+
+
 def test_speeds_stay_within_the_paper_limits_over_the_input_space():
     rng = np.random.default_rng(1)
     X = np.column_stack([rng.uniform(0, 500, 2000), rng.uniform(0, 500, 2000),
@@ -76,8 +93,9 @@ def test_small_input_changes_give_small_output_changes():
         moved = X.copy()
         moved[:, column] += step
         jump = np.abs(demonstrate_batch(moved) - base).max(axis=0)
-        # 0.5 cm or 1 px never changes v by more than 2 cm/s or omega by more than 0.05 rad/s.
-        assert jump[0] < 0.02 and jump[1] < 0.05, (column, jump)
+        # 0.5 cm or 1 px never changes v by more than 2 cm/s or omega by more than 0.1 rad/s
+        # (the decisive escape turn: 1.2 rad/s over 10 cm; a jump would be ~1 rad/s).
+        assert jump[0] < 0.02 and jump[1] < 0.1, (column, jump)
 
 
 def test_non_finite_input_is_refused():
