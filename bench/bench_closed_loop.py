@@ -84,8 +84,10 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - start
     summary = {p: summarise(results, p) for p in policies}
     for policy, s in summary.items():
+        clearance = s['shipped_min_clearance_m']
+        clearance_text = 'n/a' if clearance is None else f'{clearance:.3f} m'
         print(f"{policy}: shipped {s['shipped_success']}/{s['shipped_runs']} "
-              f"(min clearance {s['shipped_min_clearance_m']:.3f} m), random "
+              f"(min clearance {clearance_text}), random "
               f"{s['random_success']}/{s['random_runs']}, collisions {s['collisions']}, "
               f"failures {s['failures']}")
     print(f'{len(jobs)} episodes in {wall:.0f} s wall with {args.processes} processes')

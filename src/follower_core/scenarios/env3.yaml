@@ -14,6 +14,7 @@ ball:
   path:
     height: 0.2
     start_delay: 1.0
+    # starts at y = -0.12 (was 0.05, hidden behind box1 from the robot's start)
     waypoints: [[0.9, -0.12], [1.35, 0.45], [1.9, 0.45], [2.4, 0.1]]
     speed: 0.15
     pause: [1.0, 0.0, 1.0, 0.0]
