@@ -9,7 +9,7 @@ demonstrator output for the observed features. Then DAgger (Ross et al., 2011): 
 Table 1/2 networks on the aggregate, let the learned planner drive (mixed with the expert with
 probability beta**round), label the visited states with the demonstrator, aggregate.
 
-    generate_dataset --rows 5000 --dagger-rounds 2 --seed 0 --out demonstrations.csv
+    generate_dataset --rows 5000 --dagger-rounds 4 --seed 0 --out demonstrations.csv
 """
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ class GenerationConfig:
 
     rows: int = 5000
     seed: int = 0
-    dagger_rounds: int = 2
+    dagger_rounds: int = 4
     dagger_rows: int = 0          # 0: DAGGER_ROWS_FRACTION * rows per round
     beta: float = 0.5             # expert share in DAgger round i is beta ** i
     include_shipped: bool = False
@@ -174,7 +174,8 @@ def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--rows', type=int, default=5000,
                         help='demonstrator rows before DAgger (paper: 5000)')
     parser.add_argument('--seed', type=int, default=0, help='seed of everything')
-    parser.add_argument('--dagger-rounds', type=int, default=2)
+    parser.add_argument('--dagger-rounds', type=int, default=4,
+                        help='DAgger rounds after the demonstrations (4: the shipped model)')
     parser.add_argument('--dagger-rows', type=int, default=0,
                         help=f'rows per DAgger round (0: {DAGGER_ROWS_FRACTION} x --rows)')
     parser.add_argument('--beta', type=float, default=0.5,

@@ -17,7 +17,7 @@ import numpy as np
 import yaml
 
 from follower_core.sim.camera import CameraConfig, Lighting
-from follower_core.sim.geometry import point_segment_distance, rect_corners
+from follower_core.sim.geometry import point_in_rects, point_segment_distance, rect_corners
 from follower_core.sim.robot_model import RobotModelConfig
 from follower_core.sim.sonar import SonarConfig
 
@@ -636,6 +636,30 @@ def free_corridor(scenario: Scenario, robot_radius: float = 0.1, cell: float = 0
     return bool(labels[start] == labels[goal])
 
 
+def ball_in_view_at_start(scenario: Scenario, camera_x: float = 0.07,
+                          samples: int = 60) -> bool:
+    """True if no opaque obstacle present at t = 0 stands on the line of sight from the camera
+    at the robot's start to the centre of the ball at its first waypoint (a half-hidden ball is
+    still detected, so the line is not widened by the ball's radius).
+
+    A follower that never saw the ball has nothing to follow: section 3.3 only keeps the last
+    x_angle, and before the first detection that is the image centre.
+    """
+    if scenario.ball is None:
+        return True
+    x, y, theta = scenario.robot_start
+    eye = np.array([x + camera_x * math.cos(theta), y + camera_x * math.sin(theta)])
+    ball = np.array(scenario.ball.path.waypoints[0])
+    rects = np.array([obstacle.rect_at(0.0) for obstacle in scenario.obstacles
+                      if not obstacle.glass and obstacle.appear_at <= 0.0], dtype=np.float64)
+    if rects.size == 0:
+        return True
+    for fraction in np.linspace(0.0, 1.0, samples):
+        if np.any(point_in_rects(eye + fraction * (ball - eye), rects)):
+            return False
+    return True
+
+
 # --------------------------------------------------------------------------------- generator
 def random_scenario(seed: int, n_obstacles: int = 3, ball_speed: float = 0.15,
                     length: float = 2.4, lateral_spread: float = 0.35, margin: float = 0.35,
@@ -643,7 +667,8 @@ def random_scenario(seed: int, n_obstacles: int = 3, ball_speed: float = 0.15,
                     max_tries: int = 500) -> Scenario:
     """A random env-like scenario that is always solvable.
 
-    The ball starts 0.8-1.0 m ahead of the robot and wanders forward to about ``length`` m;
+    The ball starts 0.8-1.0 m ahead of the robot, in view (no opaque obstacle on the line of
+    sight, :func:`ball_in_view_at_start`), and wanders forward to about ``length`` m;
     ``n_obstacles`` rectangles stand near the straight line, each at least ``margin`` m from the
     ball's path and 0.3 m from the robot's start, and a 0.1 m-radius robot can get from the start
     to the ball's end (grid search). Difficulty: more obstacles, faster ball, wider spread,
@@ -685,7 +710,7 @@ def random_scenario(seed: int, n_obstacles: int = 3, ball_speed: float = 0.15,
             name=f'obstacle{len(obstacles)}')
         trial = dataclasses.replace(base, obstacles=tuple(obstacles) + (candidate,))
         if ball_path_clearance(trial) < margin or robot_start_clearance(trial) < 0.3 or \
-                not free_corridor(trial):
+                not ball_in_view_at_start(trial) or not free_corridor(trial):
             continue
         obstacles.append(candidate)
     return dataclasses.replace(base, obstacles=tuple(obstacles), duration=float(duration),
