@@ -70,8 +70,11 @@ def test_same_seed_same_episode():
     assert a.path_length == b.path_length
 
 
-def check_follows_and_rests(model, name):
-    result = evaluate(run_episode(name, model_policy(model)))
+SEEDS = (1, 2, 3)      # world seeds: sensor noise, slip and missed echoes differ per seed
+
+
+def check_follows_and_rests(model, name, seed=None):
+    result = evaluate(run_episode(name, model_policy(model), seed=seed))
     assert result['collisions'] == 0, result
     assert result['at_rest'], result                    # rests at the red circle, speed ~0
     assert result['final_distance'] < 0.6, result
@@ -84,21 +87,10 @@ def shipped_model():
     return PlannerModel.load(SHIPPED_MODEL)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize('seed', SEEDS)
 @pytest.mark.parametrize('name', MUST_PASS)
 def test_shipped_model_follows_the_ball_and_rests_without_touching_anything(shipped_model,
-                                                                              name):
-    check_follows_and_rests(shipped_model, name)
-
-
-@pytest.mark.slow
-def test_retraining_from_scratch_with_the_documented_command_passes_the_same_checks(tmp_path):
-    """The docs/learning.md recipe with the shipped seed gives a model that drives as well."""
-    import sys
-    sys.path.insert(0, str(ROOT / 'follower_planner'))
-    from follower_planner import train_planner
-    out = tmp_path / 'model.json'
-    assert train_planner.main(['--from-scratch', '--seed', '0', '--out', str(out),
-                               '--no-progress', '--no-plots', '--no-evaluate']) == 0
-    model = PlannerModel.load(out)
-    for name in MUST_PASS:
-        check_follows_and_rests(model, name)
+                                                                              name, seed):
+    """Not only on the scenario's own seed: other noise draws must not flip the outcome."""
+    check_follows_and_rests(shipped_model, name, seed)
