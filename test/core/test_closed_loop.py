@@ -90,7 +90,7 @@ def shipped_model():
 @pytest.mark.slow
 @pytest.mark.parametrize('seed', SEEDS)
 @pytest.mark.parametrize('name', MUST_PASS)
-def test_shipped_model_follows_the_ball_and_rests_without_touching_anything(shipped_model,
-                                                                              name, seed):
+def test_shipped_model_follows_the_ball_and_rests_without_touching_anything(
+        shipped_model, name, seed):
     """Not only on the scenario's own seed: other noise draws must not flip the outcome."""
     check_follows_and_rests(shipped_model, name, seed)
