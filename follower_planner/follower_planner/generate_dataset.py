@@ -25,7 +25,8 @@ import numpy as np
 
 from follower_core.closed_loop import (DEMONSTRATION_NOISE, NO_NOISE, ExecutionNoise, Policy,
                                        TIME_STEP, demonstrator_policy, run_episode)
-from follower_core.datasets import Dataset, DatasetWriter, concatenate, episode_rows
+from follower_core.datasets import (Dataset, DatasetWriter, concatenate, coverage_rows,
+                                    episode_rows)
 from follower_core.demonstrator import DemonstratorParams
 from follower_core.robot import RobotParams
 from follower_core.sim import load_scenario, random_scenario
@@ -45,6 +46,7 @@ class GenerationConfig:
     dagger_rows: int = 0          # 0: DAGGER_ROWS_FRACTION * rows per round
     beta: float = 0.5             # expert share in DAgger round i is beta ** i
     include_shipped: bool = False
+    coverage_rows: int = 3000     # demonstrator-labelled rows over the whole input box
     noise: ExecutionNoise = DEMONSTRATION_NOISE
     train_epochs: int = 300       # for the intermediate DAgger models
     progress: bool = True
@@ -139,6 +141,13 @@ def generate(config: GenerationConfig, out: Path, command_line: list[str] | None
         rounds.append({'round': dagger_round, 'beta': beta, 'rows': new.rows,
                        'val_loss': {name: report.best_val_loss(name) for name in ('v', 'omega')}})
         aggregate = concatenate([aggregate, new])
+    if config.coverage_rows:
+        # After DAgger, so the rounds' own models are trained on driving data only.
+        X, y = coverage_rows(config.coverage_rows, config.seed, params)
+        writer.add(X, y, scenario='coverage', seed=config.seed, round=config.dagger_rounds + 1,
+                   driver='coverage: sampled inputs, demonstrator labels', sequence=False)
+        aggregate = concatenate([aggregate, Dataset(X, y, np.full(X.shape[0], index),
+                                                    np.arange(X.shape[0]))])
     metadata = {
         'source': 'simulation: follower_core.demonstrator through follower_core.closed_loop',
         'generator': 'follower_planner generate_dataset',
@@ -180,6 +189,9 @@ def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f'rows per DAgger round (0: {DAGGER_ROWS_FRACTION} x --rows)')
     parser.add_argument('--beta', type=float, default=0.5,
                         help='expert share in DAgger round i is beta**i (0..1)')
+    parser.add_argument('--coverage-rows', type=int, default=3000,
+                        help='rows of sampled inputs labelled by the demonstrator, added '
+                             'after DAgger so every input combination is covered (0: none)')
     parser.add_argument('--include-shipped', action='store_true',
                         help='also drive the shipped scenarios (every 4th episode)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bars')
@@ -189,7 +201,8 @@ def config_from_args(args: argparse.Namespace) -> GenerationConfig:
     """GenerationConfig of parsed options."""
     return GenerationConfig(rows=args.rows, seed=args.seed, dagger_rounds=args.dagger_rounds,
                             dagger_rows=args.dagger_rows, beta=args.beta,
-                            include_shipped=args.include_shipped, progress=not args.no_progress)
+                            include_shipped=args.include_shipped,
+                            coverage_rows=args.coverage_rows, progress=not args.no_progress)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from follower_core.demonstrator import DemonstratorParams, demonstrate_batch
+
 from follower_core.recording import (DemonstrationWriter, read_demonstrations, read_metadata)
 
 
@@ -30,6 +32,8 @@ class Dataset:
     episode: np.ndarray    # (N,) int episode id (unique across concatenated files)
     step: np.ndarray       # (N,) int step index within the episode (0, 1, ...)
     sources: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    # episodes that are no time series (coverage rows): sequences() leaves them out
+    unordered: frozenset[int] = frozenset()
 
     @property
     def rows(self) -> int:
@@ -40,6 +44,8 @@ class Dataset:
         """(X, y) of every episode in step order, e.g. for training a recurrent planner."""
         out = []
         for episode_id in np.unique(self.episode):
+            if int(episode_id) in self.unordered:
+                continue
             rows = np.nonzero(self.episode == episode_id)[0]
             rows = rows[np.argsort(self.step[rows], kind='stable')]
             out.append((self.X[rows], self.y[rows]))
@@ -101,6 +107,7 @@ def load_dataset(paths: str | Path | Sequence[str | Path]) -> Dataset:
     if not paths:
         raise ValueError('no demonstration CSV given')
     blocks, episodes, steps, sources = [], [], [], []
+    unordered: set[int] = set()
     next_id = 0
     for path in paths:
         data = read_demonstrations(path)
@@ -116,6 +123,8 @@ def load_dataset(paths: str | Path | Sequence[str | Path]) -> Dataset:
                                  f'{data.shape[0]} rows')
             ids[first:first + count] = next_id
             index[first:first + count] = np.arange(count)
+            if entry.get('sequence') is False:
+                unordered.add(next_id)
             next_id += 1
         if np.any(ids < 0):
             raise ValueError(f'{path}: {int(np.sum(ids < 0))} rows belong to no episode of the '
@@ -127,7 +136,7 @@ def load_dataset(paths: str | Path | Sequence[str | Path]) -> Dataset:
                         'episodes': len(table), 'metadata': meta})
     data = np.concatenate(blocks)
     return Dataset(X=data[:, :4], y=data[:, 4:6], episode=np.concatenate(episodes),
-                   step=np.concatenate(steps), sources=sources)
+                   step=np.concatenate(steps), sources=sources, unordered=frozenset(unordered))
 
 
 def concatenate(datasets: Iterable[Dataset]) -> Dataset:
@@ -135,11 +144,40 @@ def concatenate(datasets: Iterable[Dataset]) -> Dataset:
     datasets = list(datasets)
     offset = 0
     parts = []
+    unordered: set[int] = set()
     for dataset in datasets:
         parts.append(dataset.episode + offset)
+        unordered.update(offset + episode for episode in dataset.unordered)
         offset += int(dataset.episode.max()) + 1 if dataset.rows else 0
     return Dataset(X=np.concatenate([d.X for d in datasets]),
                    y=np.concatenate([d.y for d in datasets]),
                    episode=np.concatenate(parts),
                    step=np.concatenate([d.step for d in datasets]),
-                   sources=[s for d in datasets for s in d.sources])
+                   sources=[s for d in datasets for s in d.sources],
+                   unordered=frozenset(unordered))
+
+
+def coverage_rows(count: int, seed: int,
+                  params: DemonstratorParams | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs sampled over the whole input box, labelled by the demonstrator (section 5.2).
+
+    Closed-loop demonstrations visit only the states the demonstrator's own driving leads to:
+    the close flag, for instance, comes almost only with the walls 1-3 m away, so a network
+    never learns that a red circle means rest (section 3.2) whatever the sonars read, and says
+    v = 0.1 m/s with both sonars at 4 m. These rows are what a person would answer if asked
+    what to do in any state: sonar distances log-uniform over the HC-SR04's 2-400 cm (each
+    side on its own, one in five rows with both far), x_angle uniform over the frame, the close
+    flag in a third of the rows; the label is the demonstrator's output.
+    """
+    if count < 0:
+        raise ValueError(f'coverage row count must be >= 0, got {count}')
+    p = params or DemonstratorParams()
+    rng = np.random.default_rng([seed, 97])
+    log_low, log_high = np.log(p.sonar_min_cm), np.log(p.sonar_max_cm)
+    distances = np.exp(rng.uniform(log_low, log_high, size=(count, 2)))
+    far = rng.random(count) < 0.2
+    distances[far] = rng.uniform(200.0, p.sonar_max_cm, size=(int(far.sum()), 2))
+    x_angle = rng.uniform(0.0, p.image_width_px, size=count)
+    close = (rng.random(count) < 1.0 / 3.0).astype(np.float64)
+    X = np.column_stack([distances, x_angle, close])
+    return X, demonstrate_batch(X, p)

@@ -104,7 +104,8 @@ def synthetic_episodes(count: int, steps: int, seed: int,
 
 
 def read_episodes(path: str | Path) -> list[Episode]:
-    """Episodes from a demonstration CSV with ``episode`` and ``step`` columns per row.
+    """Episodes from a demonstration CSV: a recorder / generate_dataset file (episodes from
+    its sidecar table, coverage rows left out) or one with ``episode`` and ``step`` columns.
 
     The other columns are recording.COLUMNS (left_cm, right_cm, x_angle_px, close, v_mps,
     omega_radps). Rows are grouped by episode and ordered by step; ValueError names a missing
@@ -113,6 +114,11 @@ def read_episodes(path: str | Path) -> list[Episode]:
     path = Path(path)
     with path.open(newline='', encoding='utf-8') as handle:
         reader = csv.DictReader(handle)
+        if tuple(reader.fieldnames or ()) == COLUMNS:
+            # A recorder / generate_dataset CSV: the episodes are in its sidecar table.
+            from follower_core.datasets import load_dataset
+            return [Episode(X, Y, name=f'{path.stem}:{number}') for number, (X, Y)
+                    in enumerate(load_dataset(path).sequences())]
         missing = [c for c in ('episode', 'step', *COLUMNS) if c not in (reader.fieldnames or [])]
         if missing:
             raise ValueError(f'{path}: missing columns {missing} (have {reader.fieldnames})')

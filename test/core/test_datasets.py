@@ -74,3 +74,26 @@ def test_stale_steps_and_unlabelled_steps_are_not_training_rows():
                       1.0, 0.3, 0.0, 1.0, 1.5)
     X, y = episode_rows(episode)
     assert X.shape == (2, 4) and np.all(np.isfinite(X)) and np.all(np.isfinite(y))
+
+
+def test_coverage_rows_cover_the_input_box_and_stay_out_of_sequences(tmp_path):
+    from follower_core.datasets import DatasetWriter, coverage_rows, load_dataset
+    from follower_core.recurrent_training import read_episodes
+    X, y = coverage_rows(3000, seed=0)
+    assert X[:, 0].min() < 5 and X[:, 0].max() > 350 and X[:, 2].min() < 5 \
+        and X[:, 2].max() > 315
+    assert 0.25 < X[:, 3].mean() < 0.42
+    close = X[:, 3] == 1
+    assert np.all(y[close] == 0.0)      # the red circle means rest, whatever the sonars say
+    np.testing.assert_array_equal(coverage_rows(10, seed=0)[0], coverage_rows(10, seed=0)[0])
+    path = tmp_path / 'd.csv'
+    writer = DatasetWriter(path)
+    ramp = np.column_stack([np.linspace(50, 60, 5), np.full(5, 80.0), np.full(5, 160.0),
+                            np.zeros(5)])
+    writer.add(ramp, np.zeros((5, 2)), scenario='drive')
+    writer.add(X[:7], y[:7], scenario='coverage', sequence=False)
+    writer.write({})
+    data = load_dataset(path)
+    assert data.rows == 12 and len(data.sequences()) == 1
+    episodes = read_episodes(path)
+    assert len(episodes) == 1 and episodes[0].X.shape == (5, 4)
