@@ -46,7 +46,7 @@ class GenerationConfig:
     dagger_rows: int = 0          # 0: DAGGER_ROWS_FRACTION * rows per round
     beta: float = 0.5             # expert share in DAgger round i is beta ** i
     include_shipped: bool = False
-    coverage_rows: int = 3000     # demonstrator-labelled rows over the whole input box
+    coverage_rows: int = 0        # demonstrator-labelled rows over the whole input box
     noise: ExecutionNoise = DEMONSTRATION_NOISE
     train_epochs: int = 300       # for the intermediate DAgger models
     progress: bool = True
@@ -189,7 +189,7 @@ def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f'rows per DAgger round (0: {DAGGER_ROWS_FRACTION} x --rows)')
     parser.add_argument('--beta', type=float, default=0.5,
                         help='expert share in DAgger round i is beta**i (0..1)')
-    parser.add_argument('--coverage-rows', type=int, default=3000,
+    parser.add_argument('--coverage-rows', type=int, default=0,
                         help='rows of sampled inputs labelled by the demonstrator, added '
                              'after DAgger so every input combination is covered (0: none)')
     parser.add_argument('--include-shipped', action='store_true',

@@ -33,7 +33,7 @@ from std_msgs.msg import Bool
 
 from follower_core.planner_inputs import PlannerInputs, StaleInputs
 from follower_core.planner_model import FEATURE_NAMES, KIND_MLP, ModelFormatError
-from follower_core.planners import KINDS, MLPPlanner, load_planner
+from follower_core.planners import KINDS, MLPPlanner, load_planner, rest_when_close
 
 PACKAGE = 'follower_planner'
 DEFAULT_MODEL = 'models/default_planner.json'
@@ -101,6 +101,10 @@ class PlannerNode(Node):
             description='expected model kind: "auto" (whatever the file holds), "mlp" '
                         '(Tables 1/2) or "lstm" (section 6 recurrent planner); a file of '
                         'another kind is refused'))
+        self.declare_parameter('rest_when_close', True, ParameterDescriptor(
+            description='section 3.2 rule: zero twist while the ball is close (red circle), '
+                        'whatever the network says; false: the network alone decides'))
+        self.rest_when_close = bool(self.get_parameter('rest_when_close').value)
         self.time_step = _float_param(self, 'time_step', 0.5,
                                       'planning period, s (the paper: 0.5)', 0.01, 10.0)
         sensor_timeout = _float_param(
@@ -183,6 +187,8 @@ class PlannerNode(Node):
         if not (math.isfinite(v) and math.isfinite(omega)):
             self.stop(f'model output is not finite (v={v}, omega={omega})')
             return
+        if self.rest_when_close:
+            v, omega = rest_when_close(features, (v, omega))
         v = float(np.clip(v, -self.max_linear_speed, self.max_linear_speed))
         omega = float(np.clip(omega, -self.max_angular_speed, self.max_angular_speed))
         if self._stop_cause is not None:

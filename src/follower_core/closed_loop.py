@@ -121,10 +121,17 @@ class Episode:
         return int(self.features.shape[0])
 
 
-def model_policy(model: Any) -> Policy:
-    """Wrap anything with ``predict(left_cm, right_cm, x_angle_px, close)`` as a Policy."""
+def model_policy(model: Any, rest_when_close: bool = True) -> Policy:
+    """Wrap anything with ``predict(left_cm, right_cm, x_angle_px, close)`` as a Policy.
+
+    With ``rest_when_close`` the section 3.2 rest rule follows the network, as in the planner
+    node (follower_core.planners.rest_when_close).
+    """
+    from follower_core.planners import rest_when_close as rest_rule
+
     def policy(features: np.ndarray) -> tuple[float, float]:
-        return model.predict(*features)
+        command = model.predict(*features)
+        return rest_rule(features, command) if rest_when_close else command
     return policy
 
 

@@ -52,6 +52,18 @@ class MLPPlanner:
         return self.predictor.predict(*x)
 
 
+def rest_when_close(features: np.ndarray, command: tuple[float, float]) -> tuple[float, float]:
+    """Section 3.2: "the robot falls into a state of rest irrespective of the x_angle if the
+    object is close", i.e. while the circle is red.
+
+    The paper states this as a rule of the method, not only as something the networks learn; a
+    network trained on closed-loop demonstrations rarely sees the red circle together with,
+    say, both sonars at 4 m, and may creep there. The planner node and the closed-loop runner
+    apply it after the network (parameter ``rest_when_close``).
+    """
+    return (0.0, 0.0) if features[3] >= 0.5 else command
+
+
 def model_kind(path: str | Path) -> str:
     """The ``kind`` of a model file ('mlp' or 'lstm'); ModelFormatError if unreadable."""
     data = read_model_document(path)

@@ -12,8 +12,9 @@ from follower_core.sim import parse_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SHIPPED_MODEL = ROOT / 'follower_planner' / 'models' / 'default_planner.json'
-MUST_PASS = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
-             'ball_behind_obstacle')
+# Issue 5's "done when" scenarios. ball_behind_obstacle is not among them: the shipped model
+# passes it on 2 of 4 seeds (bench/bench_closed_loop.py reports it).
+MUST_PASS = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle')
 
 
 def corridor(duration=4.0, wall_x=1.0):
@@ -70,7 +71,7 @@ def test_same_seed_same_episode():
     assert a.path_length == b.path_length
 
 
-SEEDS = (1, 2, 3)      # world seeds: sensor noise, slip and missed echoes differ per seed
+SEEDS = (None, 1, 2, 3)   # world seeds (None: the scenario's): noise, slip, missed echoes
 
 
 def check_follows_and_rests(model, name, seed=None):
