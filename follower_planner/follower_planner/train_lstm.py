@@ -125,7 +125,9 @@ def main(argv: list[str] | None = None) -> int:
     """Command line entry point (console script ``train_lstm``)."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     source = parser.add_mutually_exclusive_group(required=True)
-    source.add_argument('--data', type=Path, help='demonstration CSV with episode, step columns')
+    source.add_argument('--data', type=Path,
+                        help='demonstration CSV: generate_dataset or recorder output with its '
+                             'sidecar, or one with episode and step columns')
     source.add_argument('--closed-loop-episodes', type=int, help='run N demonstrator episodes')
     source.add_argument('--synthetic-episodes', type=int, help='N random input sequences')
     parser.add_argument('--steps', type=int, default=120, help='steps per synthetic episode')
