@@ -136,23 +136,14 @@ class PlannerModel:
     def to_dict(self) -> dict[str, Any]:
         """The JSON document of this model (format described in docs/planner.md)."""
         return {
-            'format': FORMAT_NAME,
-            'version': FORMAT_VERSION,
-            'kind': KIND_MLP,
-            'features': [{'name': n, 'unit': u, 'description': d} for n, u, d in FEATURES],
-            'scaler': {'type': 'standard', 'mean': self.mean.tolist(),
-                       'scale': self.scale.tolist()},
+            **header_document(KIND_MLP, self.mean, self.scale),
             'networks': {name: _network_to_dict(net) for name, net in self.networks.items()},
             'training': self.training,
         }
 
     def save(self, path: str | Path) -> None:
         """Write the model as indented JSON (atomically: a temporary file, then rename)."""
-        path = Path(path)
-        text = json.dumps(self.to_dict(), indent=1, allow_nan=False)
-        tmp = path.with_name(path.name + '.tmp')
-        tmp.write_text(text + '\n', encoding='utf-8')
-        tmp.replace(path)
+        save_document(self.to_dict(), path)
 
     @classmethod
     def from_dict(cls, data: Any, source: str = '<dict>') -> PlannerModel:
@@ -210,6 +201,27 @@ def _finite_array(value: Any, shape: tuple[int, ...], where: str) -> np.ndarray:
     if not np.all(np.isfinite(array)):
         raise ModelFormatError(f'{where} contains non-finite values (NaN or inf)')
     return array
+
+
+def header_document(kind: str, mean: np.ndarray, scale: np.ndarray) -> dict[str, Any]:
+    """The keys every planner model file starts with (format, version, kind, features, scaler)."""
+    return {
+        'format': FORMAT_NAME,
+        'version': FORMAT_VERSION,
+        'kind': kind,
+        'features': [{'name': n, 'unit': u, 'description': d} for n, u, d in FEATURES],
+        'scaler': {'type': 'standard', 'mean': np.asarray(mean).tolist(),
+                   'scale': np.asarray(scale).tolist()},
+    }
+
+
+def save_document(document: dict[str, Any], path: str | Path) -> None:
+    """Write a model document as indented JSON, atomically (a temporary file, then rename)."""
+    path = Path(path)
+    text = json.dumps(document, indent=1, allow_nan=False)
+    tmp = path.with_name(path.name + '.tmp')
+    tmp.write_text(text + '\n', encoding='utf-8')
+    tmp.replace(path)
 
 
 def parse_header(data: Any, source: str, kind: str) -> tuple[np.ndarray, np.ndarray]:

@@ -27,9 +27,9 @@ from typing import Any
 import numpy as np
 
 # The MLP module's validators are reused so both kinds of file fail with the same messages.
-from follower_core.planner_model import (FEATURE_NAMES, FEATURES, FORMAT_NAME, FORMAT_VERSION,
-                                         NETWORK_NAMES, OUTPUT_UNITS, ModelFormatError,
-                                         _finite_array, _require, parse_header)
+from follower_core.planner_model import (FEATURE_NAMES, FEATURES, NETWORK_NAMES, OUTPUT_UNITS,
+                                         ModelFormatError, _finite_array, _require,
+                                         header_document, parse_header, save_document)
 
 KIND_LSTM = 'lstm'
 GATES = ('i', 'f', 'g', 'o')          # torch's gate order in weight_ih / weight_hh rows
@@ -135,12 +135,7 @@ class LSTMPlannerModel:
     def to_dict(self) -> dict[str, Any]:
         """The JSON document of this model (keys in docs/lstm.md)."""
         return {
-            'format': FORMAT_NAME,
-            'version': FORMAT_VERSION,
-            'kind': KIND_LSTM,
-            'features': [{'name': n, 'unit': u, 'description': d} for n, u, d in FEATURES],
-            'scaler': {'type': 'standard', 'mean': self.mean.tolist(),
-                       'scale': self.scale.tolist()},
+            **header_document(KIND_LSTM, self.mean, self.scale),
             'time_step': self.time_step,
             'networks': {name: _network_to_dict(net) for name, net in self.networks.items()},
             'training': self.training,
@@ -148,11 +143,7 @@ class LSTMPlannerModel:
 
     def save(self, path: str | Path) -> None:
         """Write the model as indented JSON (atomically: a temporary file, then rename)."""
-        path = Path(path)
-        text = json.dumps(self.to_dict(), indent=1, allow_nan=False)
-        tmp = path.with_name(path.name + '.tmp')
-        tmp.write_text(text + '\n', encoding='utf-8')
-        tmp.replace(path)
+        save_document(self.to_dict(), path)
 
     @classmethod
     def from_dict(cls, data: Any, source: str = '<dict>') -> LSTMPlannerModel:
