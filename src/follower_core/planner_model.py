@@ -224,6 +224,22 @@ def save_document(document: dict[str, Any], path: str | Path) -> None:
     tmp.replace(path)
 
 
+def parse_output(doc: dict, where: str, name: str) -> tuple[str, str, float, float]:
+    """A network's shared tail (loss, output unit, clip): (unit, loss, clip_min, clip_max)."""
+    loss = _require(doc, 'loss', where, str)
+    output = _require(doc, 'output', where, dict)
+    unit = _require(output, 'unit', f'{where}.output', str)
+    if unit != OUTPUT_UNITS[name]:
+        raise ModelFormatError(f'{where}.output.unit is {unit!r}, expected '
+                               f'{OUTPUT_UNITS[name]!r}')
+    clip = _require(doc, 'clip', where, dict)
+    low = _require(clip, 'min', f'{where}.clip', (int, float))
+    high = _require(clip, 'max', f'{where}.clip', (int, float))
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        raise ModelFormatError(f'{where}.clip must be finite with min < max, got [{low}, {high}]')
+    return unit, loss, float(low), float(high)
+
+
 def parse_header(data: Any, source: str, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """Validate what every planner model file shares (format, version, kind, features, scaler).
 
@@ -302,15 +318,5 @@ def _parse_network(doc: Any, name: str, where: str) -> MLPNetwork:
         bias = _finite_array(_require(layer_doc, 'bias', at, list), (sizes[index + 1],),
                              f'{at}.bias')
         layers.append(DenseLayer(weight, bias, activation))
-    loss = _require(doc, 'loss', where, str)
-    output = _require(doc, 'output', where, dict)
-    unit = _require(output, 'unit', f'{where}.output', str)
-    if unit != OUTPUT_UNITS[name]:
-        raise ModelFormatError(f'{where}.output.unit is {unit!r}, expected '
-                               f'{OUTPUT_UNITS[name]!r}')
-    clip = _require(doc, 'clip', where, dict)
-    low = _require(clip, 'min', f'{where}.clip', (int, float))
-    high = _require(clip, 'max', f'{where}.clip', (int, float))
-    if not (math.isfinite(low) and math.isfinite(high) and low < high):
-        raise ModelFormatError(f'{where}.clip must be finite with min < max, got [{low}, {high}]')
+    unit, loss, low, high = parse_output(doc, where, name)
     return MLPNetwork(tuple(layers), unit, loss, float(low), float(high))

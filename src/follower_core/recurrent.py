@@ -27,9 +27,10 @@ from typing import Any
 import numpy as np
 
 # The MLP module's validators are reused so both kinds of file fail with the same messages.
-from follower_core.planner_model import (FEATURE_NAMES, FEATURES, NETWORK_NAMES, OUTPUT_UNITS,
+from follower_core.planner_model import (FEATURE_NAMES, FEATURES, NETWORK_NAMES,
                                          ModelFormatError, _finite_array, _require,
-                                         header_document, parse_header, save_document)
+                                         header_document, parse_header, parse_output,
+                                         save_document)
 
 KIND_LSTM = 'lstm'
 GATES = ('i', 'f', 'g', 'o')          # torch's gate order in weight_ih / weight_hh rows
@@ -273,17 +274,7 @@ def _parse_network(doc: Any, name: str, where: str) -> LSTMNetwork:
                                 f'{where}.head.weight')
     head_bias = _finite_array(_require(head, 'bias', f'{where}.head', list), (1,),
                               f'{where}.head.bias')
-    loss = _require(doc, 'loss', where, str)
-    output = _require(doc, 'output', where, dict)
-    unit = _require(output, 'unit', f'{where}.output', str)
-    if unit != OUTPUT_UNITS[name]:
-        raise ModelFormatError(f'{where}.output.unit is {unit!r}, expected '
-                               f'{OUTPUT_UNITS[name]!r}')
-    clip = _require(doc, 'clip', where, dict)
-    low = _require(clip, 'min', f'{where}.clip', (int, float))
-    high = _require(clip, 'max', f'{where}.clip', (int, float))
-    if not (math.isfinite(low) and math.isfinite(high) and low < high):
-        raise ModelFormatError(f'{where}.clip must be finite with min < max, got [{low}, {high}]')
+    unit, loss, low, high = parse_output(doc, where, name)
     return LSTMNetwork(values['weight_ih'], values['weight_hh'], values['bias_ih'],
                        values['bias_hh'], head_weight, head_bias, unit, loss, float(low),
                        float(high))
