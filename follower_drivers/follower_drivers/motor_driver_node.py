@@ -8,8 +8,6 @@ malformed or non-finite command, and when the node shuts down.
 """
 from __future__ import annotations
 
-import math
-from typing import Sequence
 
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -17,27 +15,9 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from follower_drivers.backends import MotorBackend, make_motor_backend
+from follower_drivers.joint_state import wheel_values
 from follower_drivers.node_main import exit_with, run_node
 from follower_drivers.parameters import declare, declare_robot_parameters
-
-
-def parse_wheel_command(names: Sequence[str], velocities: Sequence[float], left_joint: str,
-                        right_joint: str) -> tuple[float, float]:
-    """Return (left, right) rad/s from a JointState's name/velocity; ValueError names the fault."""
-    names = list(names)
-    velocities = list(velocities)
-    if len(velocities) != len(names):
-        raise ValueError(f'wheel command has {len(names)} names but {len(velocities)} '
-                         'velocities')
-    wheels = []
-    for joint in (left_joint, right_joint):
-        if names.count(joint) != 1:
-            raise ValueError(f'wheel command must name {joint!r} exactly once, got {names}')
-        value = float(velocities[names.index(joint)])
-        if not math.isfinite(value):
-            raise ValueError(f'wheel command for {joint!r} is not finite ({value})')
-        wheels.append(value)
-    return wheels[0], wheels[1]
 
 
 def limit_wheel_speeds(left: float, right: float, max_wheel_speed: float) -> tuple[float, float]:
@@ -101,8 +81,8 @@ class MotorDriverNode(Node):
 
     def _on_command(self, message: JointState) -> None:
         try:
-            left, right = parse_wheel_command(message.name, message.velocity, self.left_joint,
-                                              self.right_joint)
+            left, right = wheel_values(message.name, message.velocity, self.left_joint,
+                                       self.right_joint, 'velocity')
         except (TypeError, ValueError) as exc:
             self.stop()
             self.last_command_time = None

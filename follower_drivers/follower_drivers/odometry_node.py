@@ -18,31 +18,13 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from follower_core.odometry import EncoderOdometry, OdometryState
+from follower_drivers.joint_state import wheel_values
 from follower_drivers.node_main import exit_with, run_node
 from follower_drivers.parameters import declare, declare_robot_parameters
 
 # Variance for the components a planar odometry does not observe (z, roll, pitch, and their
 # rates): large, so that a fusing filter ignores them.
 UNOBSERVED_VARIANCE = 1e6
-
-
-def parse_encoder_counts(names: Sequence[str], positions: Sequence[float], left_joint: str,
-                         right_joint: str) -> tuple[float, float]:
-    """Return the (left, right) counters from a JointState; ValueError names the fault."""
-    names = list(names)
-    positions = list(positions)
-    if len(positions) != len(names):
-        raise ValueError(f'encoder message has {len(names)} names but {len(positions)} '
-                         'positions')
-    counts = []
-    for joint in (left_joint, right_joint):
-        if names.count(joint) != 1:
-            raise ValueError(f'encoder message must name {joint!r} exactly once, got {names}')
-        value = float(positions[names.index(joint)])
-        if not math.isfinite(value):
-            raise ValueError(f'encoder counter of {joint!r} is not finite ({value})')
-        counts.append(value)
-    return counts[0], counts[1]
 
 
 def yaw_to_quaternion(theta: float) -> tuple[float, float, float, float]:
@@ -88,8 +70,8 @@ class OdometryNode(Node):
 
     def _on_encoders(self, message: JointState) -> None:
         try:
-            left, right = parse_encoder_counts(message.name, message.position,
-                                               self.left_joint, self.right_joint)
+            left, right = wheel_values(message.name, message.position,
+                                       self.left_joint, self.right_joint, 'position')
             stamp = Time.from_msg(message.header.stamp)
             dt = math.nan if self.last_stamp is None else \
                 (stamp - self.last_stamp).nanoseconds * 1e-9
