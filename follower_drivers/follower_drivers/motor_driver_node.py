@@ -8,7 +8,6 @@ malformed or non-finite command, and when the node shuts down.
 """
 from __future__ import annotations
 
-
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.time import Time
