@@ -19,6 +19,7 @@ import rclpy
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
@@ -198,6 +199,9 @@ class PiControllerNode(Node):
         try:
             self.timer.cancel()
             self._publish(0.0, 0.0, 0.0, 0.0, self.get_clock().now())
+            # A reliable writer destroyed right after publish can drop the sample: wait until
+            # the driver has it before the process goes away.
+            self.wheel_publisher.wait_for_all_acked(Duration(seconds=1.0))
         except Exception as exc:  # noqa: BLE001 - shutting down: report, never mask destroy
             self.get_logger().error(f'could not publish the final zero wheel command: {exc}')
         super().destroy_node()

@@ -18,6 +18,7 @@ import tty
 import rclpy
 from geometry_msgs.msg import Twist
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
@@ -87,6 +88,9 @@ def main(args: list[str] | None = None) -> int:
     finally:
         termios.tcsetattr(fd, termios.TCSADRAIN, saved)
         node.publish(0.0, 0.0)                       # never leave the robot driving
+        # Destroying a reliable writer right after publish can drop the sample (seen in CI):
+        # wait until every subscriber has acknowledged the stop.
+        node.publisher.wait_for_all_acked(Duration(seconds=1.0))
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
