@@ -36,9 +36,14 @@ RATE = 50.0
 PAPER = {'rise_time': 0.254, 'settling_time': 0.451, 'overshoot_percent': 0.0}
 
 
-def sim_model_step(which: str, target: float, duration: float, measure: str
-                   ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Step on the simulator's DiffDriveModel; None (with a note) when it is not importable."""
+def sim_model_step(which: str, target: float, duration: float, measure: str,
+                   velocity_window: int = 1) -> tuple[np.ndarray, np.ndarray] | None:
+    """Step on the simulator's DiffDriveModel; None (with a note) when it is not importable.
+
+    ``measure`` 'true' feeds the controller the model's body twist, 'encoders' the odometry's
+    twist averaged over ``velocity_window`` encoder intervals (the odometry node's
+    velocity_rolling_window_size).
+    """
     try:
         from follower_core.sim.robot_model import DiffDriveModel, RobotModelConfig
     except ImportError as exc:
@@ -48,7 +53,8 @@ def sim_model_step(which: str, target: float, duration: float, measure: str
     model = DiffDriveModel(robot, RobotModelConfig())
     kinematics = DiffDriveKinematics(robot.wheel_radius, robot.wheel_separation)
     odometry = EncoderOdometry(robot.wheel_radius, robot.wheel_separation,
-                               robot.ticks_per_revolution, robot.encoder_counter_bits)
+                               robot.ticks_per_revolution, robot.encoder_counter_bits,
+                               velocity_window)
     odometry.update(*model.encoder_ticks(), 0.0)
     controller = pi.VelocityPIController(max_linear_speed=robot.max_linear_speed,
                                          max_angular_speed=robot.max_angular_speed)
@@ -82,10 +88,12 @@ def run(v_step: float, omega_step: float, duration: float) -> dict:
             t, y = pi.simulate_velocity_step(target, tau, duration=duration, rate=RATE,
                                              which=which)
             cases[f'{which} first-order tau={tau:g}s'] = (t, y, target)
-        for measure in ('true', 'encoders'):
-            response = sim_model_step(which, target, duration, measure)
+        for measure, window, label in (('true', 1, 'true twist'),
+                                       ('encoders', 1, 'encoders twist'),
+                                       ('encoders', 5, 'encoders twist, window 5')):
+            response = sim_model_step(which, target, duration, measure, window)
             if response is not None:
-                cases[f'{which} sim motor, {measure} twist'] = (*response, target)
+                cases[f'{which} sim motor, {label}'] = (*response, target)
     results = {}
     for name, (t, y, target) in cases.items():
         metrics = pi.step_metrics(t, y, target)
@@ -109,9 +117,9 @@ def main() -> None:
              'rate_hz': RATE}
     print(f'default gains {gains}; paper: rise {PAPER["rise_time"]} s, settling '
           f'{PAPER["settling_time"]} s, no overshoot')
-    print(f'{"case":38s} {"rise s":>8s} {"settle s":>9s} {"overshoot %":>12s}')
+    print(f'{"case":42s} {"rise s":>8s} {"settle s":>9s} {"overshoot %":>12s}')
     for name, r in results.items():
-        print(f'{name:38s} {r["rise_time"]:8.3f} {r["settling_time"]:9.3f} '
+        print(f'{name:42s} {r["rise_time"]:8.3f} {r["settling_time"]:9.3f} '
               f'{r["overshoot_percent"]:12.2f}')
     RESULTS.mkdir(parents=True, exist_ok=True)
     summary = {name: {k: v for k, v in r.items() if k not in ('t', 'y')}

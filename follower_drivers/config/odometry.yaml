@@ -7,5 +7,8 @@ odometry:
     right_joint_name: right_wheel_joint  # JointState name of the right wheel
     odom_frame_id: odom           # REP 105
     base_frame_id: base_link    # child_frame_id of /odom (REP 105)
+    # A longer window smooths the twist but lags it: measured in docs/control.md, a window of
+    # 5 made the shipped planner brush the glass pane in 2 of 5 runs; keep 1 with these encoders.
+    velocity_rolling_window_size: 1  # encoder intervals the twist is averaged over, 1..100 (1 = per message)
     # variances of x, y, z (m^2), roll, pitch, yaw (rad^2); z/roll/pitch are not observed
     pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]  # x, y, z, roll, pitch, yaw variances (m^2, rad^2); 1e6 = not measured

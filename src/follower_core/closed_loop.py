@@ -14,7 +14,8 @@ over to the full graph:
   as x_angle (only when seen) and the close flag (every frame), as the planner node does;
 * both sonars at 10 Hz (ultrasonic ``rate``), REP 117 readings fed to PlannerInputs;
 * encoders at 50 Hz into :class:`~follower_core.odometry.EncoderOdometry` (motor_driver
-  ``encoder_rate``; the odometry node publishes one /odom per encoder message);
+  ``encoder_rate``; the odometry node publishes one /odom per encoder message, its twist over
+  one interval: ``velocity_rolling_window_size`` 1);
 * the policy every ``time_step`` s (planner ``time_step``, first call one period after the
   start, as a ROS timer fires); stale inputs give a zero twist as in the planner node;
 * :class:`~follower_core.pi_controller.VelocityPIController` at 50 Hz on the odometry twist,

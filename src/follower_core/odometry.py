@@ -20,9 +20,16 @@ which for da -> 0 becomes the midpoint rule x += D_c cos(a_old + da / 2),
 y += D_c sin(a_old + da / 2) (used below a tiny |da| where the arc form loses precision). It
 is exact for every piecewise-constant wheel speed, where eq. 19 has an error per step of order
 D_c * da / 2.
+
+The twist is distance over time. Per update it is quantised to one tick per interval (with
+N = 192 and a 50 Hz encoder rate, 0.053 m/s and 0.54 rad/s), so ``velocity_window`` can average
+it over the last k intervals: v = sum(D_c) / sum(dt), as diff_drive_controller's
+``velocity_rolling_window_size`` does (that one averages the per-step velocities; the ratio of
+sums is the same for equal dt and weights short intervals correctly otherwise).
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 
@@ -77,7 +84,7 @@ class EncoderOdometry:
     """Integrate the pose of a differential-drive robot from raw encoder counters (eqs. 15-21)."""
 
     def __init__(self, wheel_radius: float, wheel_separation: float,
-                 ticks_per_revolution: int, counter_bits: int) -> None:
+                 ticks_per_revolution: int, counter_bits: int, velocity_window: int = 1) -> None:
         for name, value in (('wheel_radius', wheel_radius),
                             ('wheel_separation', wheel_separation)):
             if not (math.isfinite(value) and value > 0.0):
@@ -87,11 +94,16 @@ class EncoderOdometry:
                              f'got {ticks_per_revolution!r}')
         if not 2 <= int(counter_bits) <= 63:
             raise ValueError(f'counter_bits must be in 2..63, got {counter_bits!r}')
+        if int(velocity_window) != velocity_window or velocity_window < 1:
+            raise ValueError(f'velocity_window must be an integer >= 1, got {velocity_window!r}')
         self.wheel_separation = float(wheel_separation)
         self.counter_bits = int(counter_bits)
         # Eqs. 16-17: metres of rim travel per tick.
         self.metres_per_tick = 2.0 * math.pi * float(wheel_radius) / int(ticks_per_revolution)
         self._last_ticks: tuple[int, int] | None = None
+        # (D_c, d_theta, dt) of the last velocity_window intervals with a usable dt.
+        self._window: collections.deque[tuple[float, float, float]] = collections.deque(
+            maxlen=int(velocity_window))
         self._state = OdometryState(0.0, 0.0, 0.0, 0.0, 0.0)
 
     @property
@@ -99,11 +111,17 @@ class EncoderOdometry:
         """The latest pose and twist."""
         return self._state
 
+    @property
+    def velocity_window_time(self) -> float:
+        """Seconds the twist is averaged over (0.0 before the first usable interval)."""
+        return sum(sample[2] for sample in self._window)
+
     def reset(self, x: float = 0.0, y: float = 0.0, theta: float = 0.0) -> None:
-        """Set the pose (twist zeroed); the latched counters are kept, so no jump follows."""
+        """Set the pose (twist and its window zeroed); the latched counters are kept."""
         for name, value in (('x', x), ('y', y), ('theta', theta)):
             if not math.isfinite(value):
                 raise ValueError(f'reset {name} must be finite, got {value!r}')
+        self._window.clear()
         self._state = OdometryState(float(x), float(y), wrap_angle(float(theta)), 0.0, 0.0)
 
     def update(self, left_ticks: float, right_ticks: float, dt: float) -> OdometryState:
@@ -112,8 +130,8 @@ class EncoderOdometry:
         The first call only latches the counters (the pose is unchanged, twist zero). When dt
         is not a positive finite number (a repeated or reordered stamp), the distance is still
         integrated into the pose but the twist keeps its previous value: there is nothing to
-        divide by. Raises ValueError for non-finite or fractional counters (the state is left
-        untouched).
+        divide by, and the interval stays out of the velocity window. Raises ValueError for
+        non-finite or fractional counters (the state is left untouched).
         """
         ticks = (_as_tick(left_ticks, 'left'), _as_tick(right_ticks, 'right'))
         if self._last_ticks is None:
@@ -136,8 +154,10 @@ class EncoderOdometry:
             x = old.x + radius * (math.sin(old.theta + d_theta) - math.sin(old.theta))
             y = old.y - radius * (math.cos(old.theta + d_theta) - math.cos(old.theta))
         if math.isfinite(dt) and dt > 0.0:
-            v = d_centre / dt
-            omega = d_theta / dt
+            self._window.append((d_centre, d_theta, dt))
+            window_time = self.velocity_window_time
+            v = sum(sample[0] for sample in self._window) / window_time
+            omega = sum(sample[1] for sample in self._window) / window_time
         else:
             v, omega = old.v, old.omega
         self._state = OdometryState(x, y, wrap_angle(old.theta + d_theta), v, omega)

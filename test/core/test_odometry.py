@@ -1,8 +1,10 @@
 """Encoder odometry (eqs. 15-21) against closed-form motions, and across the counter wrap."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from follower_core.odometry import EncoderOdometry, tick_delta, wrap_angle
 
@@ -150,3 +152,48 @@ def test_heading_is_wrapped_and_reset_sets_the_pose():
     assert (odometry.state.x, odometry.state.y) == (1.0, -2.0)
     assert odometry.state.theta == pytest.approx(math.pi)
     assert odometry.update(-quarter_turns, quarter_turns, 0.02).x == 1.0   # no jump after reset
+
+
+def _speed_trace(window, speed, rate, seconds):
+    """Odometry v at each update for a wheel turning at a constant rim speed (m/s)."""
+    odometry = EncoderOdometry(R, L, N, BITS, velocity_window=window)
+    times = np.arange(0.0, seconds, 1.0 / rate)
+    speeds = []
+    for t in times:
+        ticks = math.floor(speed * t / TICK)
+        speeds.append(odometry.update(ticks, ticks, 1.0 / rate).v)
+    return np.asarray(speeds[window + 1:])
+
+
+def test_velocity_window_averages_out_tick_quantisation():
+    # 0.2 m/s at 50 Hz is 3.76 ticks per interval: a per-step twist jumps between 3 and 4
+    # ticks (0.16 and 0.21 m/s); five intervals average it to within a fifth of that.
+    single = _speed_trace(1, 0.2, 50.0, 3.0)
+    averaged = _speed_trace(5, 0.2, 50.0, 3.0)
+    assert single.max() - single.min() == pytest.approx(TICK * 50.0, rel=1e-6)
+    assert averaged.max() - averaged.min() <= TICK * 50.0 / 5 + 1e-9
+    assert averaged.mean() == pytest.approx(0.2, abs=0.005)
+
+
+def test_velocity_window_is_distance_over_time_of_the_last_intervals():
+    odometry = EncoderOdometry(R, L, N, BITS, velocity_window=3)
+    odometry.update(0, 0, 0.0)
+    odometry.update(10, 10, 0.02)
+    odometry.update(20, 20, 0.02)
+    assert odometry.update(50, 50, 0.04).v == pytest.approx(50 * TICK / 0.08)
+    assert odometry.update(50, 50, 0.02).v == pytest.approx(40 * TICK / 0.08)   # 10 dropped
+    assert odometry.update(50, 50, math.nan).v == pytest.approx(40 * TICK / 0.08)  # kept
+    odometry.reset()
+    assert odometry.update(51, 51, 0.02).v == pytest.approx(TICK / 0.02)   # window cleared
+
+
+@pytest.mark.parametrize('window', [0, -1, 2.5])
+def test_velocity_window_must_be_a_positive_integer(window):
+    with pytest.raises(ValueError, match='velocity_window'):
+        EncoderOdometry(R, L, N, BITS, velocity_window=window)
+
+
+def test_node_yaml_uses_the_per_interval_twist_that_the_closed_loop_runner_mirrors():
+    config = Path(__file__).resolve().parents[2] / 'follower_drivers' / 'config' / 'odometry.yaml'
+    params = yaml.safe_load(config.read_text(encoding='utf-8'))['odometry']['ros__parameters']
+    assert params['velocity_rolling_window_size'] == 1

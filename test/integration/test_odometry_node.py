@@ -43,9 +43,15 @@ def _plan() -> list[tuple[float, int, int]]:
     return samples
 
 
-def test_tick_sequence_of_a_line_and_a_turn_gives_the_pose(ros: RosHarness) -> None:
+@pytest.mark.parametrize('window', [None, 5])
+def test_tick_sequence_of_a_line_and_a_turn_gives_the_pose(ros: RosHarness,
+                                                           window: int | None) -> None:
+    """window None: the shipped odometry.yaml (per-message twist); 5: a rolling window."""
     process = ros.start('follower_drivers', 'odometry', with_robot_yaml=True,
-                        param_files=(package_config('follower_drivers', 'odometry.yaml'),))
+                        param_files=(package_config('follower_drivers', 'odometry.yaml'),),
+                        params={} if window is None else
+                        {'velocity_rolling_window_size': window})
+    window_time = 0.02 * (window or 1)
     odom = ros.subscribe('/odom', Odometry)
     encoders = ros.publisher('/wheel/encoders', JointState, qos_profile_sensor_data)
     ros.wait_for_subscribers(encoders)
@@ -89,8 +95,10 @@ def test_tick_sequence_of_a_line_and_a_turn_gives_the_pose(ros: RosHarness) -> N
     assert theta == pytest.approx(math.pi / 2, abs=2 * TICK / L)
     assert last.twist.twist.linear.x == 0.0              # at rest after the turn
     assert last.pose.covariance[0] > 0.0 and last.twist.covariance[35] > 0.0
-    # While driving straight, the measured speed is the commanded 0.25 m/s.
+    # While driving straight, the measured speed is the commanded 0.25 m/s, to within one tick
+    # per velocity window; the twist variance says so.
     moving = [m for m in odom if m.header.stamp.sec == 1 and m.header.stamp.nanosec < 9e8]
     assert moving, 'no /odom during the straight segment'
-    assert all(abs(m.twist.twist.linear.x - 0.25) <= TICK / 0.02 for m in moving)
+    assert all(abs(m.twist.twist.linear.x - 0.25) <= TICK / window_time + 1e-9 for m in moving)
+    assert moving[-1].twist.covariance[0] == pytest.approx(TICK ** 2 / (24 * window_time ** 2))
     assert 'bad /wheel/encoders message skipped' in process.output()
