@@ -7,7 +7,7 @@ then prints success counts, the smallest clearance and the failing cases, and sa
 ``bench/results/closed_loop.json``. Usage::
 
     python bench/bench_closed_loop.py [--seeds 1,2,3,4,5] [--random 100:130] [--processes 2]
-        [--policy demonstrator --policy model]
+        [--policy demonstrator --policy model --policy lstm]
 
 About 2-3 s of CPU per episode (camera rendering and detection dominate).
 """
@@ -26,11 +26,14 @@ sys.path.insert(0, str(ROOT / 'src'))
 from follower_core.closed_loop import (demonstrator_policy, evaluate,  # noqa: E402
                                        model_policy, run_episode)
 from follower_core.planner_model import PlannerModel  # noqa: E402
+from follower_core.planners import rest_when_close  # noqa: E402
+from follower_core.recurrent import LSTMPlanner, LSTMPlannerModel  # noqa: E402
 from follower_core.sim import load_scenario, random_scenario  # noqa: E402
 
 SHIPPED = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
            'ball_behind_obstacle')
 SHIPPED_MODEL = ROOT / 'follower_planner' / 'models' / 'default_planner.json'
+SHIPPED_LSTM = ROOT / 'follower_planner' / 'models' / 'lstm_planner.json'
 RESULTS = ROOT / 'bench' / 'results' / 'closed_loop.json'
 
 
@@ -41,11 +44,25 @@ def run_job(job: tuple[str, str, int | None]) -> dict:
         scenario = random_scenario(int(scenario_name.split(':')[1]))
     else:
         scenario = load_scenario(scenario_name)
-    policy = (model_policy(PlannerModel.load(SHIPPED_MODEL)) if policy_name == 'model'
-              else demonstrator_policy())
+    if policy_name == 'model':
+        policy = model_policy(PlannerModel.load(SHIPPED_MODEL))
+    elif policy_name == 'lstm':
+        policy = lstm_policy(LSTMPlannerModel.load(SHIPPED_LSTM))
+    else:
+        policy = demonstrator_policy()
     result = evaluate(run_episode(scenario, policy, seed=seed))
     result.update(policy=policy_name, scenario=scenario_name, seed=result['seed'])
     return result
+
+
+def lstm_policy(model: LSTMPlannerModel):
+    """The shipped LSTM as the planner node runs it: one step per time step, then the rest
+    rule (a fresh state per episode, since each job builds its own)."""
+    planner = LSTMPlanner(model)
+
+    def policy(features):
+        return rest_when_close(features, planner.step(features))
+    return policy
 
 
 def summarise(results: list[dict], policy: str) -> dict:
@@ -70,7 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--seeds', default='1,2,3,4,5', help='world seeds of shipped runs')
     parser.add_argument('--random', default='100:130', help='random_scenario seeds a:b')
     parser.add_argument('--processes', type=int, default=2)
-    parser.add_argument('--policy', action='append', choices=('demonstrator', 'model'))
+    parser.add_argument('--policy', action='append', choices=('demonstrator', 'model', 'lstm'),
+                        help='policies to run (default: demonstrator and model; lstm = '
+                             'the shipped lstm_planner.json)')
     parser.add_argument('--out', type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     policies = args.policy or ['demonstrator', 'model']
