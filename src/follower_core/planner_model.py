@@ -154,17 +154,7 @@ class PlannerModel:
     @classmethod
     def load(cls, path: str | Path) -> PlannerModel:
         """Read and validate a model file; raise ModelFormatError naming the problem."""
-        path = Path(path)
-        try:
-            text = path.read_text(encoding='utf-8')
-        except (OSError, UnicodeDecodeError) as error:
-            raise ModelFormatError(f'{path}: cannot read the model file: {error}') from error
-        try:
-            # NaN/Infinity literals parse here; the validator then names where they are.
-            data = json.loads(text)
-        except json.JSONDecodeError as error:
-            raise ModelFormatError(f'{path}: not valid JSON: {error}') from error
-        return cls.from_dict(data, source=str(path))
+        return cls.from_dict(read_model_document(path), source=str(path))
 
 
 def _network_to_dict(net: MLPNetwork) -> dict[str, Any]:
@@ -222,6 +212,22 @@ def save_document(document: dict[str, Any], path: str | Path) -> None:
     tmp = path.with_name(path.name + '.tmp')
     tmp.write_text(text + '\n', encoding='utf-8')
     tmp.replace(path)
+
+
+def read_model_document(path: str | Path) -> Any:
+    """The parsed JSON of a model file of any kind; ModelFormatError if unreadable or not JSON.
+
+    NaN/Infinity literals parse here; the validators then name where they are.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding='utf-8')
+    except (OSError, UnicodeDecodeError) as error:
+        raise ModelFormatError(f'{path}: cannot read the model file: {error}') from error
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ModelFormatError(f'{path}: not valid JSON: {error}') from error
 
 
 def parse_output(doc: dict, where: str, name: str) -> tuple[str, str, float, float]:

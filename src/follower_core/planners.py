@@ -13,9 +13,9 @@ from typing import Protocol
 
 import numpy as np
 
-from follower_core.planner_model import FEATURES, KIND_MLP, ModelFormatError, PlannerModel
-from follower_core.recurrent import (KIND_LSTM, LSTMPlanner, LSTMPlannerModel,
-                                     read_model_document)
+from follower_core.planner_model import (FEATURES, KIND_MLP, ModelFormatError, PlannerModel,
+                                         read_model_document)
+from follower_core.recurrent import KIND_LSTM, LSTMPlanner, LSTMPlannerModel
 
 KINDS = (KIND_MLP, KIND_LSTM)
 

@@ -19,7 +19,6 @@ docs/lstm.md for the keys. This module imports numpy only; training is in
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -30,7 +29,7 @@ import numpy as np
 from follower_core.planner_model import (FEATURE_NAMES, FEATURES, NETWORK_NAMES,
                                          ModelFormatError, _finite_array, _require,
                                          header_document, parse_header, parse_output,
-                                         save_document)
+                                         read_model_document, save_document)
 
 KIND_LSTM = 'lstm'
 GATES = ('i', 'f', 'g', 'o')          # torch's gate order in weight_ih / weight_hh rows
@@ -202,19 +201,6 @@ def _check_finite(X: np.ndarray) -> None:
         batch, t, col = np.argwhere(bad)[0]
         raise ValueError(f'planner input {FEATURE_NAMES[col]} is not finite '
                          f'({X[batch, t, col]!r}, sequence {batch}, step {t})')
-
-
-def read_model_document(path: str | Path) -> Any:
-    """The parsed JSON of a model file; ModelFormatError if it cannot be read or parsed."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding='utf-8')
-    except (OSError, UnicodeDecodeError) as error:
-        raise ModelFormatError(f'{path}: cannot read the model file: {error}') from error
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ModelFormatError(f'{path}: not valid JSON: {error}') from error
 
 
 def _network_to_dict(net: LSTMNetwork) -> dict[str, Any]:
