@@ -24,10 +24,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'src'))
 
 from follower_core.closed_loop import (demonstrator_policy, evaluate,  # noqa: E402
-                                       model_policy, run_episode)
+                                       lstm_policy, model_policy, run_episode)
 from follower_core.planner_model import PlannerModel  # noqa: E402
-from follower_core.planners import rest_when_close  # noqa: E402
-from follower_core.recurrent import LSTMPlanner, LSTMPlannerModel  # noqa: E402
+from follower_core.recurrent import LSTMPlannerModel  # noqa: E402
 from follower_core.sim import load_scenario, random_scenario  # noqa: E402
 
 SHIPPED = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
@@ -53,16 +52,6 @@ def run_job(job: tuple[str, str, int | None]) -> dict:
     result = evaluate(run_episode(scenario, policy, seed=seed))
     result.update(policy=policy_name, scenario=scenario_name, seed=result['seed'])
     return result
-
-
-def lstm_policy(model: LSTMPlannerModel):
-    """The shipped LSTM as the planner node runs it: one step per time step, then the rest
-    rule (a fresh state per episode, since each job builds its own)."""
-    planner = LSTMPlanner(model)
-
-    def policy(features):
-        return rest_when_close(features, planner.step(features))
-    return policy
 
 
 def summarise(results: list[dict], policy: str) -> dict:

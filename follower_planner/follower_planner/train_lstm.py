@@ -60,17 +60,11 @@ def closed_loop_episodes(count: int, seed: int, cache: Path | None = None) -> li
     return episodes
 
 
-def lstm_policy(model: Any):
-    """A closed_loop Policy that steps a fresh LSTM state through one episode."""
-    from follower_core.recurrent import LSTMPlanner
-    planner = LSTMPlanner(model)
-    return planner.step
-
-
 def compare_closed_loop(lstm_model: Any, mlp_model: Any, scenarios: tuple[str, ...]
                         ) -> list[dict[str, Any]]:
-    """Drive each planner through each scenario (no noise); return evaluate() summaries."""
-    from follower_core.closed_loop import evaluate, model_policy, run_episode
+    """Drive each planner through each scenario (no noise, both followed by the rest rule as
+    in the planner node); return evaluate() summaries."""
+    from follower_core.closed_loop import evaluate, lstm_policy, model_policy, run_episode
     results = []
     for scenario in scenarios:
         for kind, policy in (('mlp', model_policy(mlp_model)), ('lstm', lstm_policy(lstm_model))):

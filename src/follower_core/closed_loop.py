@@ -136,6 +136,22 @@ def model_policy(model: Any, rest_when_close: bool = True) -> Policy:
     return policy
 
 
+def lstm_policy(model: Any, rest_when_close: bool = True) -> Policy:
+    """An LSTMPlannerModel as the planner node runs it: a fresh state, one step per call.
+
+    Build one per episode (the state carries over between calls). With ``rest_when_close``
+    the section 3.2 rest rule follows the network, as for :func:`model_policy`.
+    """
+    from follower_core.planners import rest_when_close as rest_rule
+    from follower_core.recurrent import LSTMPlanner
+    planner = LSTMPlanner(model)
+
+    def policy(features: np.ndarray) -> tuple[float, float]:
+        command = planner.step(features)
+        return rest_rule(features, command) if rest_when_close else command
+    return policy
+
+
 def demonstrator_policy(params: Any = None) -> Policy:
     """The hand-written expert (section 5.2 stand-in) as a Policy / labeler."""
     from follower_core.demonstrator import demonstrate

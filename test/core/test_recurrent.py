@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 
+from follower_core.closed_loop import lstm_policy
 from follower_core.learning import train_planner
 from follower_core.planner_model import ModelFormatError
 from follower_core.planners import MLPPlanner, load_planner
@@ -61,6 +62,20 @@ def test_reset_starts_a_new_episode_and_history_matters(episodes) -> None:
     planner.reset()
     assert planner.step(rows[0]) == first[0]
     assert after_history != first[0]       # same input, other history: other output
+
+
+def test_closed_loop_lstm_policy_steps_like_the_node_and_rests_when_close(episodes) -> None:
+    model, _ = random_model()
+    rows = episodes[0].X[:10].copy()
+    rows[5, 3] = 1.0                                     # the red circle at step 5
+    plain = lstm_policy(model, rest_when_close=False)
+    ruled = lstm_policy(model)
+    reference = LSTMPlanner(model)
+    for index, row in enumerate(rows):
+        expected = reference.step(row)
+        assert plain(row) == expected                   # state carried from call to call
+        assert ruled(row) == ((0.0, 0.0) if index == 5 else expected)
+    assert expected != (0.0, 0.0)
 
 
 def test_step_refuses_bad_inputs_without_touching_the_state(episodes) -> None:
