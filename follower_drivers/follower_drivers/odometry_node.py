@@ -58,11 +58,10 @@ class OdometryNode(Node):
         velocity_window = declare(
             self, 'velocity_rolling_window_size', 1,
             'number of encoder intervals the twist is averaged over (1 = per message, the '
-            "paper's estimate; larger is smoother but lags, see docs/drivers.md)", (1, 100))
+            "paper's estimate; larger is smoother but lags, see docs/control.md)", (1, 100))
         self.odometry = EncoderOdometry(robot['wheel_radius'], robot['wheel_separation'],
                                         robot['ticks_per_revolution'],
                                         robot['encoder_counter_bits'], velocity_window)
-        self.wheel_separation = robot['wheel_separation']
         self.last_stamp: Time | None = None
         self.encoder_subscription = self.create_subscription(
             JointState, '/wheel/encoders', self._on_encoders, qos_profile_sensor_data)
@@ -101,17 +100,9 @@ class OdometryNode(Node):
         message.pose.covariance = _diagonal(self.pose_variance)
         message.twist.twist.linear.x = state.v
         message.twist.twist.angular.z = state.omega
-        # Each wheel's distance over the velocity window T is quantised to one tick: variance
-        # tick**2 / 12 per wheel, so var(v) = tick**2 / (24 T**2) and
-        # var(omega) = tick**2 / (6 L**2 T**2). Before any usable interval the twist is an
-        # unmeasured zero.
-        tick = self.odometry.metres_per_tick
-        window_time = self.odometry.velocity_window_time
-        if window_time > 0.0:
-            v_variance = (tick / window_time) ** 2 / 24.0
-            omega_variance = (tick / window_time / self.wheel_separation) ** 2 / 6.0
-        else:
-            v_variance = omega_variance = UNOBSERVED_VARIANCE
+        # From the tick quantisation; an unmeasured zero before any usable interval.
+        v_variance, omega_variance = (self.odometry.twist_variance()
+                                      or (UNOBSERVED_VARIANCE, UNOBSERVED_VARIANCE))
         # Nonholonomic base: no sideways speed (a tiny variance, not zero, keeps it invertible).
         message.twist.covariance = _diagonal([v_variance, 1e-6, UNOBSERVED_VARIANCE,
                                               UNOBSERVED_VARIANCE, UNOBSERVED_VARIANCE,

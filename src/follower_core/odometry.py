@@ -116,6 +116,20 @@ class EncoderOdometry:
         """Seconds the twist is averaged over (0.0 before the first usable interval)."""
         return sum(sample[2] for sample in self._window)
 
+    def twist_variance(self) -> tuple[float, float] | None:
+        """Variances of (v, omega) from the tick quantisation, or None before any interval.
+
+        Each wheel's distance over the velocity window T is known to one tick (variance
+        tick**2 / 12 per wheel), so var(v) = tick**2 / (24 T**2) and
+        var(omega) = tick**2 / (6 L**2 T**2).
+        """
+        window_time = self.velocity_window_time
+        if window_time <= 0.0:
+            return None
+        speed_step = self.metres_per_tick / window_time
+        return (speed_step ** 2 / 24.0,
+                (speed_step / self.wheel_separation) ** 2 / 6.0)
+
     def reset(self, x: float = 0.0, y: float = 0.0, theta: float = 0.0) -> None:
         """Set the pose (twist and its window zeroed); the latched counters are kept."""
         for name, value in (('x', x), ('y', y), ('theta', theta)):

@@ -197,3 +197,17 @@ def test_node_yaml_uses_the_per_interval_twist_that_the_closed_loop_runner_mirro
     config = Path(__file__).resolve().parents[2] / 'follower_drivers' / 'config' / 'odometry.yaml'
     params = yaml.safe_load(config.read_text(encoding='utf-8'))['odometry']['ros__parameters']
     assert params['velocity_rolling_window_size'] == 1
+
+
+def test_twist_variance_is_one_tick_over_the_window_and_none_before_any_interval():
+    odometry = EncoderOdometry(R, L, N, BITS, velocity_window=2)
+    assert odometry.twist_variance() is None
+    odometry.update(0, 0, 0.0)
+    odometry.update(5, 5, math.nan)              # no usable interval yet
+    assert odometry.twist_variance() is None
+    odometry.update(10, 10, 0.02)
+    assert odometry.twist_variance() == pytest.approx(
+        ((TICK / 0.02) ** 2 / 24, (TICK / 0.02 / L) ** 2 / 6))
+    odometry.update(20, 20, 0.02)                # a window twice as long: a quarter
+    assert odometry.twist_variance() == pytest.approx(
+        ((TICK / 0.04) ** 2 / 24, (TICK / 0.04 / L) ** 2 / 6))
