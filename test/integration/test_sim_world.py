@@ -69,7 +69,8 @@ def test_sim_world_publishes_the_robot_topics_and_ground_truth_at_their_sim_rate
     clearance = ros.subscribe('/sim/min_clearance', Float64)
     topdown = ros.subscribe('/sim/topdown', Image)
     sim = _start_sim(ros, real_time_factor=2.0)
-    ros.wait_for_messages(images, 1, timeout=30.0)
+    for received in (images, left, right, encoders, truth, ball, clock):  # each matched alone
+        ros.wait_for_messages(received, 1, timeout=30.0)
     start = _clock_time(clock)
     assert ros.spin_until(lambda: _clock_time(clock) >= start + 3.0, 30.0), sim.output()
 
@@ -115,7 +116,10 @@ def test_wheel_commands_drive_the_robot_forward_and_a_stale_command_stops_it(
     encoders = ros.subscribe('/wheel/encoders', JointState, qos_profile_sensor_data)
     command = ros.publisher('/wheel/command', JointState)
     sim = _start_sim(ros, real_time_factor=2.0)
-    ros.wait_for_messages(encoders, 1, timeout=30.0)
+    # Each topic is matched on its own: wait for every one this test reads (CI once saw
+    # /wheel/encoders flowing while no ground-truth odom had arrived yet).
+    for received in (encoders, truth, clock):
+        ros.wait_for_messages(received, 1, timeout=30.0)
     ros.wait_for_subscribers(command)
 
     # No command: the robot stays where it is.
