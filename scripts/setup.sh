@@ -28,7 +28,7 @@ if [ "$(cat .venv/.requirements.sha256 2>/dev/null)" != "$want" ]; then
 fi
 
 # Build only when a package file changed since the last successful build.
-packages=(src follower_bringup follower_perception follower_planner follower_control follower_drivers)
+packages=(src src/follower_ros follower_bringup follower_perception follower_planner follower_control follower_drivers)
 sources_hash="$(find "${packages[@]}" -type f -not -path '*/__pycache__/*' -not -name '*.pyc' \
   -not -path '*.egg-info*' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)"
 if [ "$(cat install/.sources.sha256 2>/dev/null)" != "$sources_hash" ]; then

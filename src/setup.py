@@ -6,7 +6,7 @@ PACKAGE = 'follower_core'
 setup(
     name=PACKAGE,
     version='0.1.0',
-    packages=find_packages(exclude=['test']),
+    packages=find_packages(include=['follower_core', 'follower_core.*']),
     package_data={PACKAGE: ['scenarios/*.yaml', 'data/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),

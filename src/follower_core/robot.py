@@ -12,6 +12,8 @@ from pathlib import Path
 
 import yaml
 
+from follower_core.parameters import Table, from_dataclass
+
 
 @dataclasses.dataclass(frozen=True)
 class RobotParams:
@@ -39,6 +41,28 @@ class RobotParams:
         if not 2 <= int(self.encoder_counter_bits) <= 63:
             raise ValueError('robot parameter encoder_counter_bits must be in 2..63, '
                              f'got {self.encoder_counter_bits!r}')
+
+
+# The robot description as parameters: every node that needs one of these declares it from here
+# (read-only: the geometry of a running robot does not change; restart the node with another
+# robot.yaml). Defaults are RobotParams' (one source).
+ROBOT_TABLE: Table = from_dataclass(RobotParams, {
+    'wheel_radius': dict(description='R, wheel radius (eqs. 12-17)', unit='m',
+                         low=0.001, high=1.0, read_only=True),
+    'wheel_separation': dict(description='L, distance between the wheel contact points '
+                             '(eqs. 11-14, 21)', unit='m', low=0.01, high=5.0, read_only=True),
+    'ticks_per_revolution': dict(description='N, encoder ticks per wheel revolution '
+                                 '(eqs. 15-17)', unit='ticks', low=1, high=1_000_000,
+                                 read_only=True),
+    'encoder_counter_bits': dict(description='width of the hardware tick counter; it wraps '
+                                 'at 2**bits', unit='bits', low=2, high=63, read_only=True),
+    'max_wheel_speed': dict(description='motor limit (about 1.04 m/s at the rim, section 5.4)',
+                            unit='rad/s', low=0.01, high=1000.0),
+    'max_linear_speed': dict(description="the paper's maximum linear speed (section 5.4)",
+                             unit='m/s', low=0.01, high=100.0),
+    'max_angular_speed': dict(description='maximum angular speed', unit='rad/s',
+                              low=0.01, high=100.0),
+})
 
 
 def load_robot_params(path: str | Path) -> RobotParams:
