@@ -49,8 +49,8 @@ def run_nodes(factories: Sequence[NodeFactory], args: list[str] | None = None,
     1 after a start-up failure or an exception in a callback.
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGINT,
-                                                                       signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, _raise_interrupt)
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     nodes: list[Node] = []
     executor = SingleThreadedExecutor()
     status = 0
