@@ -24,13 +24,14 @@ from typing import Any
 import cv2
 import numpy as np
 
+# Sonar and motor backends: gpio and fake live in follower_drivers.hw (device I/O), sim here.
+from follower_core.hardware_params import MOTOR_BACKENDS, SONAR_BACKENDS  # noqa: F401
+
 # The detector's working resolution (paper section 5.3: 320 px wide, 240 px high).
 FRAME_WIDTH = 320
 FRAME_HEIGHT = 240
 RESIZE_MODES = ('crop', 'stretch')
 CAMERA_BACKENDS = ('video', 'v4l2', 'sim')
-SONAR_BACKENDS = ('sim',)
-MOTOR_BACKENDS = ('sim',)
 
 
 class BackendUnavailable(RuntimeError):
@@ -251,9 +252,8 @@ def _not_here(device: str, backend: str, available: tuple[str, ...]) -> BackendU
             f'the {device} sim backend needs the simulated world: it runs only inside '
             'sim_world, which starts the mock drivers itself')
     return BackendUnavailable(
-        f'{device} backend {backend!r} is not implemented on this machine (device not found); '
-        f'available: {list(available)} (the sim backend runs only inside sim_world, '
-        'which shares its simulated world with the mock drivers)')
+        f'{device} backend {backend!r} is unknown; available: {list(available)} (gpio and fake '
+        'are built by follower_drivers.hw.factory; sim runs only inside sim_world)')
 
 
 def make_sonar_backend(backend: str, world: Any = None,

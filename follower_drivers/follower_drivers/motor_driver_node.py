@@ -1,115 +1,149 @@
-"""``motor_driver`` node: wheel velocity set-points in, raw encoder counters out.
+"""``motor_driver`` node: wheel commands in, raw encoder counters out (paper section 4).
 
-Subscribes /wheel/command (sensor_msgs/JointState, velocity in rad/s by joint name, the output
-of eq. 14) and drives the motors through its backend; publishes /wheel/encoders with
-position = the raw hardware tick counters (eqs. 15-17 work on ticks; the odometry handles the
-wrap). Safety (ARCHITECTURE.md): the wheels stop on a stale command (``command_timeout``), on a
-malformed or non-finite command, and when the node shuts down.
+Subscribes ``wheel/command`` (JointState velocity, rad/s, eq. 14) and publishes
+``wheel/encoders`` (JointState position = raw tick counters, wrapping at
+2**encoder_counter_bits). Backends: ``gpio`` (H-bridge on PWM sysfs + gpiod lines, encoders
+from gpiod edges or eQEP; follower_drivers.hw.motor), ``fake`` (the same code on fake devices),
+``sim`` (inside sim_world).
+
+Safety: the wheels are stopped before the first command, on a bad command (missing joint,
+NaN), when commands stop for ``command_timeout``, and on shutdown (all outputs zero); a write
+error turns every output off and ends the node with status 1.
 """
 from __future__ import annotations
 
+from typing import Any
+
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
-from follower_drivers.backends import MotorBackend, make_motor_backend
+from follower_core.hardware_params import (HARDWARE_BACKENDS, MOTOR_HARDWARE_TABLE,
+                                           MOTOR_TABLE, duty_check)
+from follower_core.kinematics import limit_wheel_speeds
+from follower_core.parameters import merge, select
+from follower_core.robot import ROBOT_TABLE
+from follower_drivers.backends import BackendUnavailable, MotorBackend, make_motor_backend
 from follower_drivers.joint_state import wheel_values
-from follower_drivers.node_main import exit_with, run_node
-from follower_drivers.parameters import declare, declare_robot_parameters
-
-
-def limit_wheel_speeds(left: float, right: float, max_wheel_speed: float) -> tuple[float, float]:
-    """Scale both wheels by one factor so that neither exceeds the motor limit.
-
-    A common factor keeps the ratio of the wheel speeds and so the turning radius of eqs. 12-14;
-    clipping each wheel on its own would bend the path (the paper does not say which it does).
-    """
-    fastest = max(abs(left), abs(right))
-    if fastest <= max_wheel_speed:
-        return left, right
-    scale = max_wheel_speed / fastest
-    return left * scale, right * scale
+from follower_ros.params import declare_table
+from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
+from follower_ros.runner import StartupError, main_for
 
 
 class MotorDriverNode(Node):
     """Applies wheel commands with a watchdog and publishes the encoder counters."""
 
-    def __init__(self, backend: MotorBackend | None = None, **node_kwargs) -> None:
+    def __init__(self, backend: MotorBackend | None = None, **node_kwargs: Any) -> None:
         super().__init__('motor_driver', **node_kwargs)
-        backend_name = declare(self, 'backend', 'gpio',
-                               'motor hardware: sim (inside sim_world); real hardware backends '
-                               '(e.g. gpio) are not implemented on this machine')
-        self.max_wheel_speed = declare_robot_parameters(self, ['max_wheel_speed'])[
-            'max_wheel_speed']
-        self.command_timeout = declare(self, 'command_timeout', 0.5,
-                                       'stop the wheels when no command arrived for this long, '
-                                       's (0.01..10.0)', (0.01, 10.0))
-        self.encoder_rate = declare(self, 'encoder_rate', 50.0,
-                                    'publishing rate of /wheel/encoders in Hz (1.0..1000.0)',
-                                    (1.0, 1000.0))
-        self.left_joint = declare(self, 'left_joint_name', 'left_wheel_joint',
-                                  'joint name of the left wheel')
-        self.right_joint = declare(self, 'right_joint_name', 'right_wheel_joint',
-                                   'joint name of the right wheel')
-        if backend is None:
-            backend = make_motor_backend(backend_name)
+        self.hardware = None
+        self.values = declare_table(
+            self, merge(MOTOR_TABLE, select(ROBOT_TABLE, ['max_wheel_speed'])),
+            apply=self._apply,
+            check=lambda v: None if self.hardware is None
+            else duty_check({**self.hardware, **v}))
+        backend_name = self.values['backend']
+        try:
+            if backend is None and backend_name in HARDWARE_BACKENDS:
+                self.hardware = declare_table(
+                    self, merge(MOTOR_HARDWARE_TABLE, select(ROBOT_TABLE,
+                                                             ['encoder_counter_bits',
+                                                              'ticks_per_revolution'])),
+                    apply=self._apply_hardware,
+                    check=lambda v: duty_check({**self.values, **v}))
+                from follower_drivers.hw.factory import make_motors
+                backend = make_motors(backend_name, {**self.values, **self.hardware})
+            elif backend is None:
+                backend = make_motor_backend(backend_name)
+        except BackendUnavailable as exc:
+            raise StartupError(str(exc)) from exc
         self.backend = backend
         self.backend.stop()
         self.command = (0.0, 0.0)
         self.last_command_time: Time | None = None
         self._timed_out = False
         self.command_subscription = self.create_subscription(
-            JointState, '/wheel/command', self._on_command, QoSProfile(depth=10))
-        self.encoder_publisher = self.create_publisher(JointState, '/wheel/encoders',
-                                                       qos_profile_sensor_data)
-        self.encoder_timer = self.create_timer(1.0 / self.encoder_rate, self._publish_encoders)
-        self.watchdog_timer = self.create_timer(min(0.05, self.command_timeout / 5.0),
+            JointState, 'wheel/command', self._on_command, COMMAND_QOS)
+        self.encoder_publisher = self.create_publisher(JointState, 'wheel/encoders', SENSOR_QOS)
+        self.encoder_timer = self.create_timer(1.0 / self.values['encoder_rate'],
+                                               self._publish_encoders)
+        self.watchdog_timer = self.create_timer(self._watchdog_period(self.values),
                                                 self._check_timeout)
+        detail = ''
+        if self.hardware is not None:
+            hw = self.hardware
+            detail = (f', {hw["bridge"]} bridge at {hw["pwm_frequency"]:g} Hz PWM, '
+                      f'{hw["encoder_type"]} encoders, stop: {hw["stop_mode"]}')
         self.get_logger().info(
-            f'motor_driver: {backend_name} backend, |wheel| <= {self.max_wheel_speed:g} rad/s, '
-            f'timeout {self.command_timeout:g} s, encoders at {self.encoder_rate:g} Hz')
+            f'motor_driver: {backend_name} backend, |wheel| <= '
+            f'{self.values["max_wheel_speed"]:g} rad/s, timeout '
+            f'{self.values["command_timeout"]:g} s, encoders at '
+            f'{self.values["encoder_rate"]:g} Hz{detail}')
 
-    def _apply(self, left: float, right: float) -> None:
+    @staticmethod
+    def _watchdog_period(values: dict[str, Any]) -> float:
+        return min(0.05, values['command_timeout'] / 5.0)
+
+    def _apply(self, values: dict[str, Any], changed: set[str]) -> None:
+        if 'command_timeout' in changed:
+            self.destroy_timer(self.watchdog_timer)
+            self.watchdog_timer = self.create_timer(self._watchdog_period(values),
+                                                    self._check_timeout)
+        if 'max_wheel_speed' in changed and self.hardware is not None:
+            self._rebuild_duty_map({**self.hardware, **values})
+
+    def _apply_hardware(self, values: dict[str, Any], changed: set[str]) -> None:
+        self._rebuild_duty_map({**self.values, **values})
+        self.backend.stop_mode = values['stop_mode']
+        self.backend.inverted = (values['left_inverted'], values['right_inverted'])
+        self._apply_wheels(*self.command)
+
+    def _rebuild_duty_map(self, values: dict[str, Any]) -> None:
+        from follower_drivers.hw.factory import duty_map
+        self.backend.duty_map = duty_map(values)
+
+    def _apply_wheels(self, left: float, right: float) -> None:
         self.command = (left, right)
         self.backend.set_wheel_velocity(left, right)
 
     def stop(self) -> None:
         """Stop both wheels now."""
-        self._apply(0.0, 0.0)
+        self._apply_wheels(0.0, 0.0)
 
     def _on_command(self, message: JointState) -> None:
         try:
-            left, right = wheel_values(message.name, message.velocity, self.left_joint,
-                                       self.right_joint, 'velocity')
+            left, right = wheel_values(message.name, message.velocity,
+                                       self.values['left_joint_name'],
+                                       self.values['right_joint_name'], 'velocity')
         except (TypeError, ValueError) as exc:
             self.stop()
             self.last_command_time = None
             self.get_logger().warning(f'bad wheel command, wheels stopped: {exc}',
                                       throttle_duration_sec=2.0)
             return
-        limited = limit_wheel_speeds(left, right, self.max_wheel_speed)
+        limit = self.values['max_wheel_speed']
+        limited = limit_wheel_speeds(left, right, limit)
         if limited != (left, right):
             self.get_logger().warning(
                 f'wheel command ({left:.2f}, {right:.2f}) rad/s exceeds max_wheel_speed '
-                f'{self.max_wheel_speed:g}: scaled down', throttle_duration_sec=5.0)
+                f'{limit:g}: scaled down', throttle_duration_sec=5.0)
         self.last_command_time = self.get_clock().now()
         if self._timed_out:
             self.get_logger().info('wheel commands are back')
             self._timed_out = False
-        self._apply(*limited)
+        self._apply_wheels(*limited)
 
     def _check_timeout(self) -> None:
         if self.last_command_time is None:
             return
         age = (self.get_clock().now() - self.last_command_time).nanoseconds * 1e-9
-        if age > self.command_timeout:
+        timeout = self.values['command_timeout']
+        if age > timeout:
             self.stop()
             self.last_command_time = None
             if not self._timed_out:
                 self.get_logger().warning(
-                    f'no wheel command for {age:.2f} s (> command_timeout '
-                    f'{self.command_timeout:g} s): wheels stopped')
+                    f'no wheel command for {age:.2f} s (> command_timeout {timeout:g} s): '
+                    'wheels stopped')
                 self._timed_out = True
 
     def _publish_encoders(self) -> None:
@@ -120,21 +154,24 @@ class MotorDriverNode(Node):
             return
         message = JointState()
         message.header.stamp = self.get_clock().now().to_msg()
-        message.name = [self.left_joint, self.right_joint]
+        message.name = [self.values['left_joint_name'], self.values['right_joint_name']]
         message.position = [float(left), float(right)]
         self.encoder_publisher.publish(message)
 
     def destroy_node(self) -> None:
-        """Stop the wheels before the node goes away."""
+        """Stop the wheels (every output zero) before the node goes away."""
         try:
             self.backend.close()
         finally:
             super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
-    """Run the motor driver; exit status 1 when its backend is not available."""
-    exit_with(run_node('motor_driver', MotorDriverNode, args))
+def motor_driver() -> MotorDriverNode:
+    """The node with its hardware backend (the runner's log lines name it)."""
+    return MotorDriverNode()
+
+
+main = main_for(motor_driver, 'motor_driver')
 
 
 if __name__ == '__main__':

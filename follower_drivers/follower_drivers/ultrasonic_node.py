@@ -1,20 +1,26 @@
 """``ultrasonic`` node: the two HC-SR04 sonars of section 4 as sensor_msgs/Range (REP 117).
 
-Sensor 1 (left) publishes on /range/left, sensor 2 (right) on /range/right, in metres. The only
-backend on this machine is ``sim`` inside sim_world; any other backend name exits with status 1.
+Sensor 1 (left) publishes on ``range/left``, sensor 2 (right) on ``range/right``, in metres.
+Backends: ``gpio`` (HC-SR04s on gpiod lines, follower_drivers.hw.sonar), ``fake`` (the same code
+on fake devices), ``sim`` (inside sim_world). A backend that cannot start (missing chip, no
+permission) is one log line and exit status 1.
 """
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Range
 
+from follower_core.hardware import sonar_slot
+from follower_core.hardware_params import (HARDWARE_BACKENDS, ULTRASONIC_HARDWARE_TABLE,
+                                           ULTRASONIC_TABLE)
 from follower_core.sim import sonar as sonar_model
-from follower_drivers.backends import SonarBackend, make_sonar_backend
-from follower_drivers.node_main import exit_with, run_node
-from follower_drivers.parameters import declare
+from follower_drivers.backends import BackendUnavailable, SonarBackend, make_sonar_backend
+from follower_ros.params import declare_table
+from follower_ros.qos import SENSOR_QOS
+from follower_ros.runner import StartupError, main_for
 
 
 def rep117_range(value: float, min_range: float, max_range: float) -> float:
@@ -40,30 +46,53 @@ def rep117_range(value: float, min_range: float, max_range: float) -> float:
 class UltrasonicNode(Node):
     """Reads both sonars every 1/rate s and publishes one Range per sensor."""
 
-    def __init__(self, backend: SonarBackend | None = None, **node_kwargs) -> None:
+    def __init__(self, backend: SonarBackend | None = None, **node_kwargs: Any) -> None:
         super().__init__('ultrasonic', **node_kwargs)
-        backend_name = declare(self, 'backend', 'gpio',
-                               'sonar hardware: sim (inside sim_world); real hardware backends '
-                               '(e.g. gpio) are not implemented on this machine')
-        self.rate = declare(self, 'rate', 10.0, 'publishing rate in Hz (0.1..50.0); an HC-SR04 '
-                            'needs ~60 ms between pings', (0.1, 50.0))
-        self.left_frame_id = declare(self, 'left_frame_id', 'sonar_left_link',
-                                     'frame id of the left sensor (sensor 1)')
-        self.right_frame_id = declare(self, 'right_frame_id', 'sonar_right_link',
-                                      'frame id of the right sensor (sensor 2)')
-        if backend is None:
-            backend = make_sonar_backend(backend_name)
+        self.values = declare_table(self, ULTRASONIC_TABLE, apply=self._apply)
+        backend_name = self.values['backend']
+        self.hardware = None
+        try:
+            if backend is None and backend_name in HARDWARE_BACKENDS:
+                self.hardware = declare_table(self, ULTRASONIC_HARDWARE_TABLE,
+                                              apply=self._apply_hardware)
+                from follower_drivers.hw.factory import make_sonar
+                backend = make_sonar(backend_name, {**self.values, **self.hardware},
+                                     report=self._report)
+            elif backend is None:
+                backend = make_sonar_backend(backend_name)
+        except BackendUnavailable as exc:
+            raise StartupError(str(exc)) from exc
         self.backend = backend
         self.field_of_view, self.min_range, self.max_range = backend.limits or (
             float(sonar_model.FIELD_OF_VIEW), float(sonar_model.MIN_RANGE),
             float(sonar_model.MAX_RANGE))
-        self.left_publisher = self.create_publisher(Range, '/range/left', qos_profile_sensor_data)
-        self.right_publisher = self.create_publisher(Range, '/range/right',
-                                                     qos_profile_sensor_data)
-        self.timer = self.create_timer(1.0 / self.rate, self._publish_ranges)
-        self.get_logger().info(f'ultrasonic: {backend_name} backend at {self.rate:g} Hz')
+        self.left_publisher = self.create_publisher(Range, 'range/left', SENSOR_QOS)
+        self.right_publisher = self.create_publisher(Range, 'range/right', SENSOR_QOS)
+        self.timer = self.create_timer(1.0 / self.values['rate'], self._publish_ranges)
+        detail = ''
+        if self.hardware is not None:
+            detail = (f', pings {backend.slot * 1000:.0f} ms apart (each sensor at '
+                      f'{1.0 / (2 * backend.slot):.1f} Hz), {self.hardware["temperature"]:g} C')
+        self.get_logger().info(f'ultrasonic: {backend_name} backend at '
+                               f'{self.values["rate"]:g} Hz{detail}')
 
-    def _message(self, frame_id: str, value: float, stamp) -> Range:
+    def _report(self, text: str) -> None:
+        self.get_logger().warning(text)
+
+    def _apply(self, values: dict[str, Any], changed: set[str]) -> None:
+        if 'rate' in changed:
+            self.timer.cancel()
+            self.destroy_timer(self.timer)
+            self.timer = self.create_timer(1.0 / values['rate'], self._publish_ranges)
+            if self.hardware is not None:
+                self.backend.schedule.slot = sonar_slot(
+                    values['rate'], 2, self.hardware['min_ping_interval'])
+
+    def _apply_hardware(self, values: dict[str, Any], changed: set[str]) -> None:
+        self.backend.temperature = values['temperature']
+        self.backend.echo_timeout = values['echo_timeout']
+
+    def _message(self, frame_id: str, value: float, stamp: Any) -> Range:
         message = Range()
         message.header.stamp = stamp
         message.header.frame_id = frame_id
@@ -81,18 +110,23 @@ class UltrasonicNode(Node):
             self.get_logger().warning(f'sonar read failed: {exc}', throttle_duration_sec=5.0)
             left = right = math.nan
         stamp = self.get_clock().now().to_msg()
-        self.left_publisher.publish(self._message(self.left_frame_id, left, stamp))
-        self.right_publisher.publish(self._message(self.right_frame_id, right, stamp))
+        self.left_publisher.publish(self._message(self.values['left_frame_id'], left, stamp))
+        self.right_publisher.publish(self._message(self.values['right_frame_id'], right, stamp))
 
     def destroy_node(self) -> None:
         """Release the sensors with the node."""
-        self.backend.close()
-        super().destroy_node()
+        try:
+            self.backend.close()
+        finally:
+            super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> None:
-    """Run the ultrasonic node; exit status 1 when its backend is not available."""
-    exit_with(run_node('ultrasonic', UltrasonicNode, args))
+def ultrasonic() -> UltrasonicNode:
+    """The node with its hardware backend (the runner's log lines name it)."""
+    return UltrasonicNode()
+
+
+main = main_for(ultrasonic, 'ultrasonic')
 
 
 if __name__ == '__main__':
