@@ -50,12 +50,18 @@ def test_camera_with_a_missing_webcam_exits_1(ros: RosHarness) -> None:
 
 
 @pytest.mark.parametrize('executable', ['ultrasonic', 'motor_driver'])
-def test_hardware_backend_that_is_not_here_exits_1(ros: RosHarness, executable: str) -> None:
+def test_gpio_backend_without_a_gpio_chip_exits_1_in_one_line(ros: RosHarness,
+                                                              executable: str) -> None:
+    # This machine has no /dev/gpiochip9: the real gpiod backend must say so and stop.
+    pin = 'left_trigger_pin' if executable == 'ultrasonic' else 'left_encoder_a'
     process = ros.start('follower_drivers', executable, with_robot_yaml=True,
                         param_files=(package_config('follower_drivers', f'{executable}.yaml'),),
-                        params={'backend': 'gpio'})
+                        params={'backend': 'gpio', pin: 'gpiochip9:4'})
     assert process.wait(timeout=20.0) == 1, process.output()
-    assert "backend 'gpio' is not implemented on this machine" in process.output()
+    fatal = [line for line in process.output().splitlines() if 'FATAL' in line]
+    assert len(fatal) == 1 and f'{executable} cannot start' in fatal[0], process.output()
+    assert 'GPIO chip /dev/gpiochip9 not found' in fatal[0]
+    assert 'Traceback' not in process.output()
 
 
 class RecordingMotors(MotorBackend):
