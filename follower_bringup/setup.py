@@ -13,6 +13,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+        ('share/' + PACKAGE + '/config/boards', glob('config/boards/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -25,6 +26,7 @@ setup(
             'sim = follower_bringup.sim:main',
             'robot = follower_bringup.robot:main',
             'launch_nodes = follower_bringup.launch_nodes:main',
+            'compose = follower_bringup.compose:main',
         ],
     },
 )

@@ -1,0 +1,51 @@
+"""The board files: every value is a known parameter of its node, valid by its table, and
+described by a comment; pins and PWM outputs parse and no pin is used twice."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from follower_core.hardware import parse_pin, parse_pwm
+from follower_core.hardware_params import (MOTOR_HARDWARE_TABLE, MOTOR_TABLE,
+                                           ULTRASONIC_HARDWARE_TABLE, ULTRASONIC_TABLE)
+from follower_core.parameters import validate
+from follower_core.robot import ROBOT_TABLE, RobotParams
+
+BOARDS = Path(__file__).resolve().parents[2] / 'follower_bringup' / 'config' / 'boards'
+TABLES = {'ultrasonic': ULTRASONIC_TABLE + ULTRASONIC_HARDWARE_TABLE,
+          'motor_driver': MOTOR_TABLE + MOTOR_HARDWARE_TABLE, '/**': ROBOT_TABLE}
+OTHER = {'camera': {'backend', 'device', 'frame_rate'},
+         'ball_detector': {'frame_width', 'frame_height'}, 'planner': {'backend', 'time_step'}}
+FILES = sorted(BOARDS.glob('*.yaml'))
+
+
+def test_the_three_boards_are_shipped():
+    assert {path.stem for path in FILES} == {'rpi4', 'rpi5', 'beaglebone_black'}
+
+
+@pytest.mark.parametrize('path', FILES, ids=[p.stem for p in FILES])
+def test_board_values_are_known_valid_described_and_pins_are_unique(path: Path):
+    text = path.read_text(encoding='utf-8')
+    data = yaml.safe_load(text)
+    for node, section in data.items():
+        values = section['ros__parameters']
+        if node in TABLES:
+            assert validate(TABLES[node], values) == [], (node, validate(TABLES[node], values))
+        else:
+            assert set(values) <= OTHER[node], (node, set(values) - OTHER[node])
+    RobotParams(**data['/**']['ros__parameters'])
+    for line in text.splitlines():
+        if re.match(r'^\s+[a-z_0-9]+: \S', line):
+            assert '#' in line, f'{path.name}: value without a description: {line.strip()}'
+    pins = [parse_pin(v) for k, v in {**data['ultrasonic']['ros__parameters'],
+                                      **data['motor_driver']['ros__parameters']}.items()
+            if (k.endswith('_pin') or k[-4:] in ('_in1', '_in2') or '_encoder_' in k
+                and not k.endswith('inverted')) and v]
+    assert len(pins) == len(set(pins)), f'{path.name}: a GPIO line is used twice'
+    motor = data['motor_driver']['ros__parameters']
+    outputs = [parse_pwm(motor[k]) for k in ('left_pwm', 'right_pwm', 'left_pwm_reverse',
+                                             'right_pwm_reverse') if motor.get(k)]
+    assert len(outputs) == len(set(outputs)) == (2 if motor['bridge'] == 'l298n' else 4)
