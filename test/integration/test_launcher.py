@@ -92,7 +92,8 @@ def test_robot_graph_without_sonar_hardware_stops_cleanly_and_says_why(ros: RosH
     pids = _started_pids(launcher, 7, ros)
     assert launcher.wait(timeout=60.0) == 1, launcher.output()
     output = launcher.output()
-    assert "ultrasonic backend 'gpio' is not implemented" in output \
-        or "motor_driver backend 'gpio' is not implemented" in output, output
+    # No GPIO chip on this machine: the real gpio backends say so in one line.
+    assert 'ultrasonic cannot start' in output or 'motor_driver cannot start' in output, output
+    assert 'GPIO chip /dev/gpiochip0 not found' in output, output
     assert 'exited with status 1; stopping the other nodes' in output
     assert _wait_gone(list(pids.values()), 5.0) == [], output
