@@ -364,7 +364,7 @@ class FakeMotorPlant:
     """
 
     def __init__(self, tree: FakePwmTree, chip_of: Callable[[str], tuple[FakeChip, int]],
-                 values: dict[str, Any], period: float = 0.002) -> None:
+                 values: dict[str, Any], period: float = 0.01) -> None:
         self.tree = tree
         self.chip_of = chip_of
         self.values = values

@@ -1,0 +1,163 @@
+"""CPU and memory of the whole robot graph on fake devices, as separate processes and as one.
+
+Starts `robot --board rpi4 --fake-devices --video <generated clip>` (the seven nodes: camera,
+ultrasonic, motor_driver, odometry, ball_detector, planner, pi_controller, at the board's
+rates) in each mode, lets it warm up, then measures from /proc over a window: CPU time of every
+process of the graph (utime + stime) per wall second, and resident (RSS) and proportional
+(PSS: shared libraries divided among the processes that map them) memory. A second board plan
+(the BeagleBone Black's rates: 5 Hz camera, 160x120 frames, 1 s planning) runs in one process.
+Saves bench/results/footprint.json. Needs the built workspace (`source scripts/env.sh`).
+
+    python bench/bench_footprint.py [--seconds 20] [--warmup 8]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import signal
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / 'bench' / 'results'
+ROBOT = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'robot'
+BOARDS = ROOT / 'follower_bringup' / 'config' / 'boards'
+TICK = os.sysconf('SC_CLK_TCK')
+# The BeagleBone Black's rate plan (docs/hardware.md) on the Pi's pins (the fakes need gpiod
+# encoders: the eQEP is a kernel counter that no fake provides here).
+BBB_PLAN = {'camera': {'frame_rate': 5.0}, 'ultrasonic': {'rate': 5.0},
+            'ball_detector': {'frame_width': 160, 'frame_height': 120},
+            'planner': {'time_step': 1.0}}
+
+
+def make_video(path: Path) -> None:
+    """A 2 s clip of a yellow ball moving on a grey floor (looped by the camera node)."""
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*'MJPG'), 15, (320, 240))
+    for i in range(30):
+        frame = np.full((240, 320, 3), 90, np.uint8)
+        cv2.circle(frame, (110 + 2 * i, 130), 14, (0, 220, 255), -1)
+        writer.write(frame)
+    writer.release()
+
+
+def tree(pid: int) -> list[int]:
+    """pid and all its descendants."""
+    parents: dict[int, int] = {}
+    for entry in os.listdir('/proc'):
+        if entry.isdigit():
+            try:
+                stat = Path(f'/proc/{entry}/stat').read_text()
+            except OSError:
+                continue
+            parents[int(entry)] = int(stat.rsplit(')', 1)[1].split()[1])
+    out, frontier = [pid], [pid]
+    while frontier:
+        frontier = [child for child, parent in parents.items() if parent in frontier]
+        out += frontier
+    return out
+
+
+def sample(pid: int) -> dict:
+    """name, CPU seconds, RSS and PSS (MiB) of one process."""
+    stat = Path(f'/proc/{pid}/stat').read_text()
+    fields = stat.rsplit(')', 1)[1].split()
+    cmdline = Path(f'/proc/{pid}/cmdline').read_bytes().split(b'\0')
+    name = Path(cmdline[0].decode() or stat.split('(')[1].split(')')[0]).name
+    if name.startswith('python') and len(cmdline) > 1:
+        name = Path(cmdline[1].decode()).name
+    memory = {}
+    for line in Path(f'/proc/{pid}/smaps_rollup').read_text().splitlines():
+        key, _, value = line.partition(':')
+        if key in ('Rss', 'Pss'):
+            memory[key] = int(value.split()[0]) / 1024.0
+    return {'pid': pid, 'name': name, 'cpu_s': (int(fields[11]) + int(fields[12])) / TICK,
+            'rss_mib': memory.get('Rss', 0.0), 'pss_mib': memory.get('Pss', 0.0)}
+
+
+def measure(args: list[str], seconds: float, warmup: float, env: dict) -> dict:
+    """Run the robot launcher with ``args``; the per-process and total footprint."""
+    process = subprocess.Popen([str(ROBOT), *args], env=env, stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        time.sleep(warmup)
+        if process.poll() is not None:
+            raise RuntimeError(process.stdout.read().decode()[-3000:])
+        before = {pid: sample(pid) for pid in tree(process.pid)}
+        start = time.monotonic()
+        time.sleep(seconds)
+        wall = time.monotonic() - start
+        after = {pid: sample(pid) for pid in tree(process.pid)}
+    finally:
+        os.killpg(process.pid, signal.SIGINT)
+        try:
+            status = process.wait(timeout=30.0)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            status = process.wait()
+    rows = []
+    for pid, end in after.items():
+        if pid in before:
+            rows.append({'name': end['name'], 'cpu_cores': round(
+                (end['cpu_s'] - before[pid]['cpu_s']) / wall, 3),
+                'rss_mib': round(end['rss_mib'], 1), 'pss_mib': round(end['pss_mib'], 1)})
+    return {'processes': rows, 'process_count': len(rows),
+            'total_cpu_cores': round(sum(r['cpu_cores'] for r in rows), 3),
+            'total_rss_mib': round(sum(r['rss_mib'] for r in rows), 1),
+            'total_pss_mib': round(sum(r['pss_mib'] for r in rows), 1),
+            'window_s': round(wall, 1), 'exit_status_after_sigint': status}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--seconds', type=float, default=20.0, help='measuring window, s')
+    parser.add_argument('--warmup', type=float, default=8.0, help='s before measuring')
+    options = parser.parse_args()
+    env = dict(os.environ, ROS_DOMAIN_ID=os.environ.get('ROS_DOMAIN_ID', '197'),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', FOLLOWER_FAKE_SONAR='1.0,1.5')
+    with tempfile.TemporaryDirectory() as folder:
+        video = Path(folder) / 'ball.avi'
+        make_video(video)
+        board = yaml.safe_load((BOARDS / 'rpi4.yaml').read_text(encoding='utf-8'))
+        for node, values in BBB_PLAN.items():
+            board.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(values)
+        bbb = Path(folder) / 'bbb_plan.yaml'
+        bbb.write_text(yaml.safe_dump(board), encoding='utf-8')
+        common = ['--fake-devices', '--video', str(video)]
+        runs = {
+            'rpi4_plan_processes': measure(['--board', 'rpi4', *common], options.seconds,
+                                           options.warmup, env),
+            'rpi4_plan_single_process': measure(['--board', 'rpi4', '--single-process',
+                                                 *common], options.seconds, options.warmup,
+                                                env),
+            'beaglebone_plan_single_process': measure(['--board', str(bbb), '--single-process',
+                                                       *common], options.seconds,
+                                                      options.warmup, env),
+        }
+    result = {'machine': {'cpu': platform.processor() or platform.machine(),
+                          'cores': os.cpu_count(), 'python': platform.python_version()},
+              'note': 'fake sonars, motors and encoders; camera from a 320x240 MJPG clip; '
+                      'the development machine is shared with other work (upper bounds)',
+              'bbb_plan': BBB_PLAN, 'runs': runs}
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / 'footprint.json').write_text(json.dumps(result, indent=2) + '\n',
+                                            encoding='utf-8')
+    for name, run in runs.items():
+        print(f'{name}: {run["process_count"]} processes, {run["total_cpu_cores"]:.2f} cores, '
+              f'RSS {run["total_rss_mib"]:.0f} MiB, PSS {run["total_pss_mib"]:.0f} MiB, '
+              f'exit {run["exit_status_after_sigint"]}')
+        for row in run['processes']:
+            print(f'    {row["name"]:>16}: {row["cpu_cores"]:.3f} cores, RSS '
+                  f'{row["rss_mib"]:.0f} MiB, PSS {row["pss_mib"]:.0f} MiB')
+    print(f'saved {RESULTS / "footprint.json"}')
+
+
+if __name__ == '__main__':
+    main()
