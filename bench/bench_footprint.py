@@ -18,6 +18,7 @@ import os
 import platform
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -34,8 +35,12 @@ TICK = os.sysconf('SC_CLK_TCK')
 # The BeagleBone Black's rate plan (docs/hardware.md) on the Pi's pins (the fakes need gpiod
 # encoders: the eQEP is a kernel counter that no fake provides here).
 BBB_PLAN = {'camera': {'frame_rate': 5.0}, 'ultrasonic': {'rate': 5.0},
+            'motor_driver': {'encoder_rate': 25.0}, 'pi_controller': {'control_rate': 25.0},
             'ball_detector': {'frame_width': 160, 'frame_height': 120},
             'planner': {'time_step': 1.0}}
+COMPOSE = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'compose'
+# The board's share when perception and planning run on a laptop (docs/hardware.md).
+ON_BOARD = ['camera', 'ultrasonic', 'motor_driver', 'odometry', 'pi_controller']
 
 
 def make_video(path: Path) -> None:
@@ -82,9 +87,10 @@ def sample(pid: int) -> dict:
             'rss_mib': memory.get('Rss', 0.0), 'pss_mib': memory.get('Pss', 0.0)}
 
 
-def measure(args: list[str], seconds: float, warmup: float, env: dict) -> dict:
+def measure(args: list[str], seconds: float, warmup: float, env: dict,
+            program: Path = ROBOT) -> dict:
     """Run the robot launcher with ``args``; the per-process and total footprint."""
-    process = subprocess.Popen([str(ROBOT), *args], env=env, stdout=subprocess.PIPE,
+    process = subprocess.Popen([str(program), *args], env=env, stdout=subprocess.PIPE,
                                stderr=subprocess.STDOUT, start_new_session=True)
     try:
         time.sleep(warmup)
@@ -115,6 +121,29 @@ def measure(args: list[str], seconds: float, warmup: float, env: dict) -> dict:
             'window_s': round(wall, 1), 'exit_status_after_sigint': status}
 
 
+# The fakes alone (no ROS): fake chips, HC-SR04 look-alikes, PWM tree and motor plant, driven
+# by the real backend classes with the motors at a constant command. Their CPU is part of the
+# figures above but would not exist on the robot; this run measures it so it can be subtracted.
+FAKES_ONLY = """
+import time
+from follower_core.hardware_params import (MOTOR_HARDWARE_TABLE, MOTOR_TABLE,
+                                           ULTRASONIC_HARDWARE_TABLE, ULTRASONIC_TABLE)
+from follower_core.parameters import defaults
+from follower_drivers.hw.factory import make_motors, make_sonar
+values = {**defaults(MOTOR_TABLE + MOTOR_HARDWARE_TABLE), 'max_wheel_speed': 32.0,
+          'encoder_counter_bits': 16, 'ticks_per_revolution': 192}
+motors = make_motors('fake', values)
+sonars = make_sonar('fake', defaults(ULTRASONIC_TABLE + ULTRASONIC_HARDWARE_TABLE))
+motors.set_wheel_velocity(10.0, 10.0)
+try:
+    while True:
+        time.sleep(1.0)
+except KeyboardInterrupt:
+    motors.close()
+    sonars.close()
+"""
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--seconds', type=float, default=20.0, help='measuring window, s')
@@ -140,6 +169,12 @@ def main() -> None:
             'beaglebone_plan_single_process': measure(['--board', str(bbb), '--single-process',
                                                        *common], options.seconds,
                                                       options.warmup, env),
+            'fake_devices_alone': measure(['-c', FAKES_ONLY], options.seconds, options.warmup,
+                                          env, program=Path(sys.executable)),
+            'beaglebone_plan_drivers_and_control_only': measure(
+                [*ON_BOARD, '--board', str(bbb), '--fake-devices', '-p', 'camera.backend=video',
+                 '-p', f'camera.video_path={video}'], options.seconds, options.warmup, env,
+                program=COMPOSE),
         }
     result = {'machine': {'cpu': platform.processor() or platform.machine(),
                           'cores': os.cpu_count(), 'python': platform.python_version()},

@@ -79,3 +79,24 @@ def test_the_counter_wraps_at_its_width_both_ways():
     assert wrap_counter(65535 + 3, 16) == 2
     assert wrap_counter(-1, 16) == 65535
     assert wrap_counter(2**32 + 7, 16) == 7      # a 32-bit eQEP count seen as 16 bits
+
+
+def test_pins_and_pwm_outputs_are_named_by_chip_and_line():
+    from follower_core.hardware import parse_pin, parse_pwm
+    assert parse_pin('gpiochip1:28') == ('/dev/gpiochip1', 28)
+    assert parse_pin('/dev/gpiochip4:GPIO23') == ('/dev/gpiochip4', 'GPIO23')
+    assert parse_pwm('pwmchip2:1') == ('pwmchip2', 1)
+    for bad in ('23', 'gpiochip0:', ':4'):
+        with pytest.raises(ValueError, match='CHIP:LINE'):
+            parse_pin(bad)
+    for bad in ('pwm0:1', 'pwmchip0', 'pwmchipX:1', 'pwmchip0:a'):
+        with pytest.raises(ValueError, match='pwmchipN:CHANNEL'):
+            parse_pwm(bad)
+
+
+def test_the_duty_parameters_must_make_a_map():
+    from follower_core.hardware_params import duty_check
+    ok = {'min_duty': 0.2, 'max_duty': 0.8, 'dead_band': 0.5, 'max_wheel_speed': 32.0}
+    assert duty_check(ok) is None
+    assert 'min_duty' in duty_check({**ok, 'min_duty': 0.9})
+    assert 'dead_band' in duty_check({**ok, 'dead_band': 40.0})

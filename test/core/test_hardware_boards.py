@@ -18,7 +18,8 @@ BOARDS = Path(__file__).resolve().parents[2] / 'follower_bringup' / 'config' / '
 TABLES = {'ultrasonic': ULTRASONIC_TABLE + ULTRASONIC_HARDWARE_TABLE,
           'motor_driver': MOTOR_TABLE + MOTOR_HARDWARE_TABLE, '/**': ROBOT_TABLE}
 OTHER = {'camera': {'backend', 'device', 'frame_rate'},
-         'ball_detector': {'frame_width', 'frame_height'}, 'planner': {'backend', 'time_step'}}
+         'ball_detector': {'frame_width', 'frame_height'}, 'planner': {'backend', 'time_step'},
+         'pi_controller': {'control_rate'}}
 FILES = sorted(BOARDS.glob('*.yaml'))
 
 

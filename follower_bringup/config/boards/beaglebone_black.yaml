@@ -27,6 +27,7 @@ ultrasonic:
 motor_driver:
   ros__parameters:
     backend: gpio                 # DRV8833 on two eHRPWM modules, encoders on the eQEPs
+    encoder_rate: 25.0            # Hz: half the Pi's (rate plan, docs/hardware.md)
     bridge: two_pwm               # DRV8833: AIN1/AIN2, BIN1/BIN2 all PWM
     pwm_frequency: 20000.0        # Hz: DRV8833 takes up to 250 kHz
     left_pwm: pwmchip4:0          # EHRPWM1A, P9_14 -> AIN1 (config-pin P9_14 pwm)
@@ -53,3 +54,6 @@ planner:
   ros__parameters:
     backend: numpy                # no torch on the robot
     time_step: 1.0                # s: the rate plan for one core (the paper: 0.5 s)
+pi_controller:
+  ros__parameters:
+    control_rate: 25.0            # Hz: half the Pi's, still 12x the motors' 60 ms lag bandwidth
