@@ -12,6 +12,7 @@
   <exec_depend>follower_control</exec_depend>
   <exec_depend>follower_drivers</exec_depend>
   <exec_depend>follower_core</exec_depend>
+  <exec_depend>follower_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -8,6 +8,9 @@
   <license>MIT</license>
 
   <exec_depend>follower_core</exec_depend>
+  <exec_depend>follower_ros</exec_depend>
+  <!-- backend gpio needs libgpiod's v2 Python bindings: pip gpiod==2.5.0 (requirements.txt;
+       docs/hardware.md); imported only when that backend starts -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
