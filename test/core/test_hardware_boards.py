@@ -50,3 +50,13 @@ def test_board_values_are_known_valid_described_and_pins_are_unique(path: Path):
     outputs = [parse_pwm(motor[k]) for k in ('left_pwm', 'right_pwm', 'left_pwm_reverse',
                                              'right_pwm_reverse') if motor.get(k)]
     assert len(outputs) == len(set(outputs)) == (2 if motor['bridge'] == 'l298n' else 4)
+
+
+@pytest.mark.parametrize('node,rows', [('ultrasonic', TABLES['ultrasonic']),
+                                       ('motor_driver', TABLES['motor_driver'])])
+def test_driver_config_files_state_the_table_defaults(node: str, rows):
+    path = BOARDS.parents[2] / 'follower_drivers' / 'config' / f'{node}.yaml'
+    values = yaml.safe_load(path.read_text(encoding='utf-8'))[node]['ros__parameters']
+    defaults = {param.name: param.default for param in rows}
+    assert set(values) == set(defaults)
+    assert {k: v for k, v in values.items() if defaults[k] != v} == {}
