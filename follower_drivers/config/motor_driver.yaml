@@ -28,7 +28,7 @@ motor_driver:
     min_duty: 0.0             # duty at the dead band, 0..1 (live)
     max_duty: 1.0             # duty at max_wheel_speed and the duty limit, 0.01..1 (live)
     stop_mode: brake          # brake | coast on a zero command (live); shutdown: all zero
-    encoder_type: quadrature  # quadrature (x4) | single (A only) | eqep (BeagleBone)
+    encoder_type: quadrature  # quadrature (x4) | single (A, x1; direction from B or the command) | eqep
     left_encoder_a: gpiochip0:17
     left_encoder_b: gpiochip0:27
     right_encoder_a: gpiochip0:22

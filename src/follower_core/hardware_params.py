@@ -92,11 +92,12 @@ MOTOR_HARDWARE_TABLE: Table = table(
     Param('stop_mode', 'brake', 'a zero command brakes (bridge shorts the motor) or coasts',
           choices=STOP_MODES),
     Param('encoder_type', 'quadrature', 'quadrature (A and B, x4), single (A rising edges, '
-          'sign of the command) or eqep (BeagleBone counter, sysfs)', choices=ENCODER_TYPES,
-          read_only=True),
+          'x1; direction from B when wired, else the command) or eqep (BeagleBone counter, '
+          'sysfs)', choices=ENCODER_TYPES, read_only=True),
     Param('left_encoder_a', 'gpiochip0:17', 'left encoder channel A, CHIP:LINE',
           read_only=True),
-    Param('left_encoder_b', 'gpiochip0:27', 'left encoder channel B (quadrature)',
+    Param('left_encoder_b', 'gpiochip0:27', 'left encoder channel B (empty in single mode: '
+          'no B wired)',
           read_only=True),
     Param('right_encoder_a', 'gpiochip0:22', 'right encoder channel A', read_only=True),
     Param('right_encoder_b', 'gpiochip0:26', 'right encoder channel B (quadrature)',

@@ -254,6 +254,28 @@ def test_single_channel_counts_rising_edges_in_the_commanded_direction(chip):
         encoders.close()
 
 
+def test_single_channel_takes_the_direction_from_channel_b_when_it_is_wired(chip):
+    pins = {'left_encoder_a': 'gpiochip0:17', 'left_encoder_b': 'gpiochip0:27',
+            'right_encoder_a': 'gpiochip0:22', 'right_encoder_b': ''}
+    encoders = GpioEncoders(fake, pins, 'single', 16)
+    try:
+        encoders.set_direction(-1, 1)              # ignored for the left wheel: B is wired
+        now = time.monotonic_ns()
+        chip.schedule(27, 1, now)                  # B high at A's rising edge: forward
+        for i in range(3):
+            chip.schedule(17, 1, now + 10 + 10 * i)
+            chip.schedule(17, 0, now + 15 + 10 * i)
+        assert _wait(lambda: encoders.read() == (3, 0)), encoders.read()
+        now = time.monotonic_ns()
+        chip.schedule(27, 0, now)                  # B low: backward
+        for i in range(5):
+            chip.schedule(17, 1, now + 10 + 10 * i)
+            chip.schedule(17, 0, now + 15 + 10 * i)
+        assert _wait(lambda: encoders.read() == (65534, 0)), encoders.read()
+    finally:
+        encoders.close()
+
+
 def test_eqep_counters_are_read_from_sysfs_and_wrapped(tmp_path):
     left, right = tmp_path / 'left', tmp_path / 'right'
     left.write_text(f'{2**32 - 2}\n')

@@ -3,8 +3,10 @@
 * ``quadrature``: channels A and B, both edges of both (x4): a state machine
   (follower_core.hardware.QuadratureDecoder) gives the direction from the order of the edges;
   ticks_per_revolution counts all four edges of a cycle.
-* ``single``: channel A only, rising edges; the direction is the sign of the last motor
-  command (``set_direction``), as on the QuickBot's single-channel encoders.
+* ``single``: rising edges of channel A (x1). The direction comes from the second channel
+  when it is wired (B's level at A's rising edge: high forward, low backward, by the
+  quadrature order 00-01-11-10), else from the sign of the last motor command
+  (``set_direction``), as on the QuickBot's single-channel encoders.
 * ``eqep``: the hardware quadrature counter of the AM335x (kernel counter subsystem,
   ``/sys/bus/counter/devices/counterN/count0/count``, or the older ``.../eqep/position``):
   read on demand, no thread.
@@ -43,12 +45,13 @@ class GpioEncoders:
         self.mode = mode
         self.bits = counter_bits
         self.wheels = {'left': _Wheel(inverted[0]), 'right': _Wheel(inverted[1])}
-        channels = ('a', 'b') if mode == 'quadrature' else ('a',)
         by_chip: dict[str, dict[int | str, tuple[str, str]]] = {}
+        self.b_wired = {side: bool(pins.get(f'{side}_encoder_b')) for side in self.wheels}
         for side in self.wheels:
-            for channel in channels:
-                text = pins[f'{side}_encoder_{channel}']
-                chip, line = parse_pin(text)
+            for channel in ('a', 'b'):
+                if channel == 'b' and not self.b_wired[side]:
+                    continue              # single-channel: the command gives the direction
+                chip, line = parse_pin(pins[f'{side}_encoder_{channel}'])
                 by_chip.setdefault(chip, {})[line] = (side, channel)
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -56,8 +59,7 @@ class GpioEncoders:
         self.error: BaseException | None = None
         try:
             for chip, lines in by_chip.items():
-                edge = 'both' if mode == 'quadrature' else 'rising'
-                request = request_lines(gpio, chip, {line: edge_settings(gpio, edge)
+                request = request_lines(gpio, chip, {line: edge_settings(gpio, 'both')
                                                      for line in lines},
                                         f'wheel encoders on {chip}')
                 # Events carry offsets; a line may have been named: map through the request.
@@ -67,11 +69,11 @@ class GpioEncoders:
         except Exception:
             self._release()
             raise
+        self._levels_now = self._levels()
         if mode == 'quadrature':
-            levels = self._levels()
             for side, wheel in self.wheels.items():
-                wheel.decoder = QuadratureDecoder(levels[(side, 'a')], levels[(side, 'b')])
-        self._levels_now = self._levels() if mode == 'quadrature' else {}
+                wheel.decoder = QuadratureDecoder(self._levels_now[(side, 'a')],
+                                                  self._levels_now[(side, 'b')])
         self._threads = [threading.Thread(target=self._count, args=(request, lines),
                                           name='encoders', daemon=True)
                          for request, lines in self._requests]
@@ -95,11 +97,13 @@ class GpioEncoders:
                     side, channel = lines[event.line_offset]
                     wheel = self.wheels[side]
                     with self._lock:
-                        if self.mode == 'single':
-                            if event.event_type == rising:
-                                wheel.count += wheel.direction * wheel.sign
-                            continue
                         self._levels_now[(side, channel)] = int(event.event_type == rising)
+                        if self.mode == 'single':
+                            if channel == 'a' and event.event_type == rising:
+                                direction = wheel.direction if not self.b_wired[side] else \
+                                    (1 if self._levels_now[(side, 'b')] else -1)
+                                wheel.count += direction * wheel.sign
+                            continue
                         step = wheel.decoder.edge(self._levels_now[(side, 'a')],
                                                   self._levels_now[(side, 'b')])
                         wheel.count += step * wheel.sign

@@ -125,7 +125,8 @@ def make_motors(backend: str, values: Mapping[str, Any]) -> HBridgeMotors:
         encoder_pins = [values[f'{side}_encoder_{ch}'] for side in ('left', 'right')
                         for ch in ('a', 'b')] if values['encoder_type'] != 'eqep' else []
         for text in list(pins.values()) + encoder_pins:
-            _fake_chip(text)
+            if text:
+                _fake_chip(text)
         if root == SYS_CLASS_PWM:
             rig_folder = tempfile.mkdtemp(prefix='follower_fake_pwm_')
             root = rig_folder

@@ -427,6 +427,10 @@ class FakeMotorPlant:
             step = 1 if target > self._phase[index] else -1
             self._phase[index] += step
             if values['encoder_type'] == 'single':
+                if values[f'{side}_encoder_b']:       # B's level tells the direction
+                    chip_b, b = self.chip_of(values[f'{side}_encoder_b'])
+                    chip_b.schedule(b, 1 if step > 0 else 0, now)
+                    now += 1
                 chip_a.schedule(a, 1, now)
                 chip_a.schedule(a, 0, now + 1)
                 now += 2
