@@ -63,7 +63,10 @@ def run_nodes(factories: Sequence[NodeFactory], args: list[str] | None = None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except STARTUP_ERRORS as exc:
-        where = name if len(nodes) == len(factories) else _factory_name(factories[len(nodes)])
+        if len(nodes) == len(factories) or len(factories) == 1:
+            where = name
+        else:
+            where = _factory_name(factories[len(nodes)])
         message = f'{where} cannot start: {exc}' if len(nodes) < len(factories) \
             else f'{where} stopped: {exc}'
         rclpy.logging.get_logger(name).fatal(message)
