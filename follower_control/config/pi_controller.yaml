@@ -1,7 +1,7 @@
 # PI velocity controller (paper eqs. 5-9) -> wheel speed commands (eq. 14).
 # The robot geometry (wheel_radius, wheel_separation, max_*_speed) comes from
 # follower_bringup/config/robot.yaml, which launchers pass to every node.
-# The gains must equal follower_core.pi_controller's DEFAULT_* (test/core checks it).
+# Names and defaults equal follower_core.pi_controller.PI_TABLE (test/core/test_parameter_tables.py).
 pi_controller:
   ros__parameters:
     kp_v: 1.5                   # proportional gain of the v loop, 1/1 (eq. 5)
@@ -13,5 +13,6 @@ pi_controller:
     max_integral_v: 0.5         # m/s, limit of |ki_v * integral(e_v)| (anti-windup clamp)
     max_integral_omega: 2.0     # rad/s, limit of |ki_omega * integral(e_omega)|
     control_rate: 50.0          # Hz, timer rate of eqs. 5-9
-    cmd_vel_timeout: 1.25       # s without /cmd_vel -> desired zero (2.5 planner time steps)
-    odom_timeout: 0.5           # s without /odom -> zero wheel command (do not drive blind)
+    cmd_vel_timeout: 1.25       # s without cmd_vel -> desired zero (2.5 planner time steps)
+    odom_timeout: 0.5           # s without odom -> zero wheel command (do not drive blind)
+    odom_plausibility_margin: 1.5  # odom |v| > 1.5 x max_linear_speed (or omega) -> fault, wheels zero

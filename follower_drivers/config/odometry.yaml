@@ -1,14 +1,16 @@
-# odometry node (follower_drivers): /wheel/encoders (raw ticks) in, /odom out (eqs. 15-21).
-# wheel_radius, wheel_separation, ticks_per_revolution and encoder_counter_bits come from
-# follower_bringup/config/robot.yaml (pass that file too).
+# odometry node (follower_drivers): wheel/encoders (raw ticks) in, odom out (eqs. 15-21).
+# wheel_radius, wheel_separation, ticks_per_revolution, encoder_counter_bits and
+# max_wheel_speed come from follower_bringup/config/robot.yaml (pass that file too).
+# Names and defaults equal follower_core.odometry.ODOMETRY_TABLE (test/core/test_parameter_tables.py).
 odometry:
   ros__parameters:
-    left_joint_name: left_wheel_joint  # JointState name of the left wheel in /wheel/encoders
+    left_joint_name: left_wheel_joint  # JointState name of the left wheel in wheel/encoders
     right_joint_name: right_wheel_joint  # JointState name of the right wheel
     odom_frame_id: odom           # REP 105
-    base_frame_id: base_link    # child_frame_id of /odom (REP 105)
+    base_frame_id: base_link    # child_frame_id of odom (REP 105)
     # A longer window smooths the twist but lags it: measured in docs/control.md, a window of
     # 5 made the shipped planner brush the glass pane in 2 of 5 runs; keep 1 with these encoders.
     velocity_rolling_window_size: 1  # encoder intervals the twist is averaged over, 1..100 (1 = per message)
     # variances of x, y, z (m^2), roll, pitch, yaw (rad^2); z/roll/pitch are not observed
     pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]  # x, y, z, roll, pitch, yaw variances (m^2, rad^2); 1e6 = not measured
+    tick_plausibility_margin: 1.5  # a tick step beyond 1.5 x max_wheel_speed x dt is rejected

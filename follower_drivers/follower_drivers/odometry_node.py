@@ -1,103 +1,143 @@
-"""``odometry`` node: raw wheel encoder counters -> /odom (paper eqs. 15-21).
+"""``odometry`` node: raw wheel encoder counters -> odom (paper eqs. 15-21).
 
-Subscribes /wheel/encoders (sensor_msgs/JointState, position = raw tick counters that wrap at
+Subscribes wheel/encoders (sensor_msgs/JointState, position = raw tick counters that wrap at
 2**encoder_counter_bits, joints in any order), integrates the pose with
 follower_core.odometry.EncoderOdometry using dt from consecutive header stamps, and publishes
-/odom (frame ``odom``, child ``base_link``, REP 105) with the measured twist. Malformed messages
-(missing joints, non-finite or fractional counters) are logged (throttled) and skipped.
+odom (frame ``odom``, child ``base_link``, REP 105) with the measured twist. Topic names are
+relative (the node runs under a namespace).
+
+Bad feedback never reaches odom:
+- malformed messages (missing joints, non-finite or fractional counters) are logged
+  (throttled) and skipped;
+- a stamp that is not after the last one is dropped (odom stamps only go forward);
+- a tick step beyond what the motors can do in the elapsed time (tick_plausibility_margin x
+  max_wheel_speed x dt) is not integrated and not published; the fault is logged once per
+  episode and published as a diagnostic_msgs/DiagnosticArray (level ERROR) on ``diagnostics``,
+  with an OK status when plausible readings return.
+
+Parameters: follower_core.odometry.ODOMETRY_TABLE plus the robot rows of ROBOT_TABLE, all live
+except the geometry (read-only).
 """
 from __future__ import annotations
 
-import math
-from typing import Sequence
+from collections.abc import Sequence
+from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
-from follower_core.odometry import EncoderOdometry, OdometryState
+from follower_core.odometry import (ODOMETRY_TABLE, UNOBSERVED_VARIANCE, EncoderOdometry,
+                                    OdometryState)
+from follower_core.parameters import merge, select
+from follower_core.robot import ROBOT_TABLE
 from follower_drivers.joint_state import wheel_values
-from follower_drivers.node_main import exit_with, run_node
-from follower_drivers.parameters import declare, declare_robot_parameters
+from follower_ros.geometry import yaw_to_quaternion
+from follower_ros.params import declare_table
+from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
+from follower_ros.runner import main_for
 
-# Variance for the components a planar odometry does not observe (z, roll, pitch, and their
-# rates): large, so that a fusing filter ignores them.
-UNOBSERVED_VARIANCE = 1e6
-
-
-def yaw_to_quaternion(theta: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of a rotation by theta about z (REP 103: counter-clockwise positive)."""
-    return 0.0, 0.0, math.sin(theta / 2.0), math.cos(theta / 2.0)
+ROBOT_ROWS = ('wheel_radius', 'wheel_separation', 'ticks_per_revolution',
+              'encoder_counter_bits', 'max_wheel_speed')
+TABLE = merge(ODOMETRY_TABLE, select(ROBOT_TABLE, ROBOT_ROWS))
+DIAGNOSTIC_NAME = 'odometry: wheel encoders'
 
 
 class OdometryNode(Node):
-    """EncoderOdometry between /wheel/encoders and /odom."""
+    """EncoderOdometry between wheel/encoders and odom, with plausibility checks."""
 
     def __init__(self, **node_kwargs) -> None:
         super().__init__('odometry', **node_kwargs)
-        robot = declare_robot_parameters(self, ['wheel_radius', 'wheel_separation',
-                                                'ticks_per_revolution', 'encoder_counter_bits'])
-        self.left_joint = declare(self, 'left_joint_name', 'left_wheel_joint',
-                                  'joint name of the left wheel in /wheel/encoders')
-        self.right_joint = declare(self, 'right_joint_name', 'right_wheel_joint',
-                                   'joint name of the right wheel in /wheel/encoders')
-        self.odom_frame = declare(self, 'odom_frame_id', 'odom', 'frame of the pose (REP 105)')
-        self.base_frame = declare(self, 'base_frame_id', 'base_link',
-                                  'child frame of /odom, the robot body (REP 105)')
-        self.pose_variance = declare(
-            self, 'pose_covariance_diagonal', [1e-3, 1e-3, UNOBSERVED_VARIANCE,
-                                               UNOBSERVED_VARIANCE, UNOBSERVED_VARIANCE, 1e-2],
-            'variances of x, y, z (m^2), roll, pitch, yaw (rad^2) of the pose; the twist '
-            'variances are computed from the tick quantisation')
-        if len(self.pose_variance) != 6 or not all(
-                math.isfinite(v) and v >= 0.0 for v in self.pose_variance):
-            raise ValueError('pose_covariance_diagonal must be 6 finite numbers >= 0, got '
-                             f'{list(self.pose_variance)}')
-        velocity_window = declare(
-            self, 'velocity_rolling_window_size', 1,
-            'number of encoder intervals the twist is averaged over (1 = per message, the '
-            "paper's estimate; larger is smoother but lags, see docs/control.md)", (1, 100))
-        self.odometry = EncoderOdometry(robot['wheel_radius'], robot['wheel_separation'],
-                                        robot['ticks_per_revolution'],
-                                        robot['encoder_counter_bits'], velocity_window)
+        self.params = declare_table(self, TABLE, apply=self._apply)
+        p = self.params
+        self.odometry = EncoderOdometry(
+            p['wheel_radius'], p['wheel_separation'], p['ticks_per_revolution'],
+            p['encoder_counter_bits'], p['velocity_rolling_window_size'],
+            max_wheel_speed=p['max_wheel_speed'],
+            plausibility_margin=p['tick_plausibility_margin'])
         self.last_stamp: Time | None = None
+        self.fault: str | None = None            # set during an episode of implausible ticks
+        self.rejected = 0                        # rejected readings since the start
         self.encoder_subscription = self.create_subscription(
-            JointState, '/wheel/encoders', self._on_encoders, qos_profile_sensor_data)
-        self.odom_publisher = self.create_publisher(Odometry, '/odom', QoSProfile(depth=10))
+            JointState, 'wheel/encoders', self._on_encoders, SENSOR_QOS)
+        self.odom_publisher = self.create_publisher(Odometry, 'odom', COMMAND_QOS)
+        self.diagnostics_publisher = self.create_publisher(DiagnosticArray, 'diagnostics',
+                                                           COMMAND_QOS)
         self.get_logger().info(
-            f"odometry: R {robot['wheel_radius']:g} m, L {robot['wheel_separation']:g} m, "
-            f"N {robot['ticks_per_revolution']} ticks/rev, "
-            f"{robot['encoder_counter_bits']}-bit counters")
+            f"odometry: R {p['wheel_radius']:g} m, L {p['wheel_separation']:g} m, "
+            f"N {p['ticks_per_revolution']} ticks/rev, "
+            f"{p['encoder_counter_bits']}-bit counters")
+
+    def _apply(self, values: dict[str, Any], changed: set[str]) -> None:
+        """Live changes: the window is resized, the plausibility limits are replaced."""
+        if 'velocity_rolling_window_size' in changed:
+            self.odometry.set_velocity_window(values['velocity_rolling_window_size'])
+        self.odometry.max_wheel_speed = values['max_wheel_speed']
+        self.odometry.plausibility_margin = values['tick_plausibility_margin']
 
     def _on_encoders(self, message: JointState) -> None:
+        p = self.params
         try:
             left, right = wheel_values(message.name, message.position,
-                                       self.left_joint, self.right_joint, 'position')
+                                       p['left_joint_name'], p['right_joint_name'], 'position')
             stamp = Time.from_msg(message.header.stamp)
-            dt = math.nan if self.last_stamp is None else \
-                (stamp - self.last_stamp).nanoseconds * 1e-9
+        except (TypeError, ValueError) as exc:
+            self.get_logger().warning(f'bad wheel/encoders message skipped: {exc}',
+                                      throttle_duration_sec=2.0)
+            return
+        if self.last_stamp is not None and stamp <= self.last_stamp:
+            self.get_logger().warning(
+                f'wheel/encoders stamp {stamp.nanoseconds * 1e-9:.3f} s is not after the last '
+                f'one ({self.last_stamp.nanoseconds * 1e-9:.3f} s): dropped',
+                throttle_duration_sec=2.0)
+            return
+        dt = float('nan') if self.last_stamp is None else \
+            (stamp - self.last_stamp).nanoseconds * 1e-9
+        try:
             state = self.odometry.update(left, right, dt)
         except (TypeError, ValueError) as exc:
-            self.get_logger().warning(f'bad /wheel/encoders message skipped: {exc}',
+            self.get_logger().warning(f'bad wheel/encoders message skipped: {exc}',
                                       throttle_duration_sec=2.0)
             return
         first = self.last_stamp is None
         self.last_stamp = stamp
+        if self.odometry.last_fault is not None:
+            self._report_fault(self.odometry.last_fault, message)
+            return
+        if self.fault is not None:
+            self.get_logger().info('plausible wheel/encoders readings again: odometry resumes')
+            self.fault = None
+            self._publish_status(DiagnosticStatus.OK, 'plausible encoder readings', message)
         if not first:
             self.odom_publisher.publish(self._to_message(state, message))
 
+    def _report_fault(self, reason: str, encoders: JointState) -> None:
+        self.rejected += 1
+        if self.fault is None:
+            self.get_logger().error(f'{reason}; odom is not published for it')
+        self.fault = reason
+        self._publish_status(DiagnosticStatus.ERROR, reason, encoders)
+
+    def _publish_status(self, level: bytes, text: str, encoders: JointState) -> None:
+        status = DiagnosticStatus(level=level, name=DIAGNOSTIC_NAME, message=text,
+                                  hardware_id='wheel_encoders')
+        status.values = [KeyValue(key='rejected_readings', value=str(self.rejected))]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = encoders.header.stamp
+        self.diagnostics_publisher.publish(array)
+
     def _to_message(self, state: OdometryState, encoders: JointState) -> Odometry:
+        p = self.params
         message = Odometry()
         message.header.stamp = encoders.header.stamp
-        message.header.frame_id = self.odom_frame
-        message.child_frame_id = self.base_frame
+        message.header.frame_id = p['odom_frame_id']
+        message.child_frame_id = p['base_frame_id']
         message.pose.pose.position.x = state.x
         message.pose.pose.position.y = state.y
-        q = message.pose.pose.orientation
-        q.x, q.y, q.z, q.w = yaw_to_quaternion(state.theta)
-        message.pose.covariance = _diagonal(self.pose_variance)
+        message.pose.pose.orientation = yaw_to_quaternion(state.theta)
+        message.pose.covariance = _diagonal(p['pose_covariance_diagonal'])
         message.twist.twist.linear.x = state.v
         message.twist.twist.angular.z = state.omega
         # From the tick quantisation; an unmeasured zero before any usable interval.
@@ -117,9 +157,7 @@ def _diagonal(variances: Sequence[float]) -> list[float]:
     return matrix
 
 
-def main(args: list[str] | None = None) -> None:
-    """Run the odometry node; exit status 1 on invalid parameters."""
-    exit_with(run_node('odometry', OdometryNode, args))
+main = main_for(OdometryNode, 'odometry')
 
 
 if __name__ == '__main__':

@@ -1,34 +1,40 @@
 """recorder: write the demonstration rows of section 5.2 to CSV, one per time step.
 
-Listens to what the planner listens to (/range/left, /range/right, /ball/detection,
-/ball/close) and to the /cmd_vel the person (teleop_keyboard) or any other driver chooses, and
-every ``time_step`` appends [left cm, right cm, x_angle, close, v, omega] through
+Listens to what the planner listens to (range/left, range/right, ball/detection, ball/close)
+and to the cmd_vel the person (teleop_keyboard) or any other driver chooses, and every
+``time_step`` appends [left cm, right cm, x_angle, close, v, omega] through
 follower_core.recording. Each row is flushed as it is written: stopping the recorder at any
-moment loses no row already taken.
+moment loses no row already taken. Topic names are relative (the node runs under a namespace).
+
+Parameters: follower_core.recording.RECORDER_TABLE plus the robot description (written to the
+sidecar). The timeouts are live; what the sidecar states is read-only, so that it never
+describes rows it did not produce.
 
     ros2 run follower_planner recorder --ros-args -p output_path:=demos/run1.csv
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-import sys
 from pathlib import Path
+from typing import Any
 
-import rclpy
 from geometry_msgs.msg import PointStamped, Twist
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Range
 from std_msgs.msg import Bool
 
+from follower_core.parameters import merge
 from follower_core.planner_inputs import PlannerInputs, StaleInputs
-from follower_core.recording import DemonstrationWriter
+from follower_core.recording import RECORDER_TABLE, DemonstrationWriter
+from follower_core.robot import ROBOT_TABLE
+from follower_ros.params import declare_table
+from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
+from follower_ros.runner import main_for
 
-ROBOT_PARAMS = ('wheel_radius', 'wheel_separation', 'ticks_per_revolution',
-                'encoder_counter_bits', 'max_wheel_speed', 'max_linear_speed',
-                'max_angular_speed')
+# The robot description goes into the sidecar once, at start: read-only here.
+ROBOT_ROWS = tuple(dataclasses.replace(param, read_only=True) for param in ROBOT_TABLE)
+TABLE = merge(RECORDER_TABLE, ROBOT_ROWS)
 
 
 class Recorder(Node):
@@ -36,44 +42,31 @@ class Recorder(Node):
 
     def __init__(self) -> None:
         super().__init__('recorder')
-        self.declare_parameter('output_path', 'demonstrations.csv', ParameterDescriptor(
-            description='CSV file to write (a .meta.json sidecar is written beside it)'))
-        self.declare_parameter('source', 'robot', ParameterDescriptor(
-            description='what produced the data: robot name or scenario name (for the sidecar)'))
-        self.declare_parameter('time_step', 0.5, ParameterDescriptor(
-            description='sampling period, s (the paper: 0.5)',
-            floating_point_range=[FloatingPointRange(from_value=0.01, to_value=10.0)]))
-        self.declare_parameter('sensor_timeout', 1.0, ParameterDescriptor(
-            description='skip rows while an input is older than this, s',
-            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0)]))
-        self.declare_parameter('cmd_vel_timeout', 1.0, ParameterDescriptor(
-            description='skip rows while /cmd_vel is older than this, s',
-            floating_point_range=[FloatingPointRange(from_value=0.05, to_value=60.0)]))
-        for name in ROBOT_PARAMS:   # recorded in the sidecar; given by robot.yaml
-            self.declare_parameter(name, 0.0 if 'bits' not in name and 'ticks' not in name
-                                   else 0, ParameterDescriptor(
-                                       description=f'robot description ({name}), for the '
-                                                   'sidecar only; see robot.yaml'))
-        get = self.get_parameter
-        self.time_step = float(get('time_step').value)
-        self.cmd_vel_timeout = float(get('cmd_vel_timeout').value)
-        self.inputs = PlannerInputs(sensor_timeout=float(get('sensor_timeout').value))
+        self.params = declare_table(self, TABLE, apply=self._apply)
+        p = self.params
+        self.time_step = p['time_step']
+        self.inputs = PlannerInputs(sensor_timeout=p['sensor_timeout'])
         self.last_cmd: tuple[float, float] | None = None
         self.last_cmd_stamp = -math.inf
-        path = Path(str(get('output_path').value)).expanduser()
+        path = Path(p['output_path']).expanduser()
         self.writer = DemonstrationWriter(path, {
-            'source': str(get('source').value), 'time_step': self.time_step,
-            'robot': {name: get(name).value for name in ROBOT_PARAMS},
+            'source': p['source'], 'time_step': self.time_step,
+            'robot': {param.name: p[param.name] for param in ROBOT_ROWS},
             'recorded_by': 'follower_planner recorder'})
-        sensor = qos_profile_sensor_data
-        self.create_subscription(Range, '/range/left', lambda m: self.on_range('left', m), sensor)
-        self.create_subscription(Range, '/range/right', lambda m: self.on_range('right', m),
-                                 sensor)
-        self.create_subscription(PointStamped, '/ball/detection', self.on_detection, 10)
-        self.create_subscription(Bool, '/ball/close', self.on_close, 10)
-        self.create_subscription(Twist, '/cmd_vel', self.on_cmd_vel, 10)
+        self.create_subscription(Range, 'range/left', lambda m: self.on_range('left', m),
+                                 SENSOR_QOS)
+        self.create_subscription(Range, 'range/right', lambda m: self.on_range('right', m),
+                                 SENSOR_QOS)
+        # Derived topics: best effort matches the detector's reliable and any other publisher.
+        self.create_subscription(PointStamped, 'ball/detection', self.on_detection, SENSOR_QOS)
+        self.create_subscription(Bool, 'ball/close', self.on_close, SENSOR_QOS)
+        self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, COMMAND_QOS)
         self.create_timer(self.time_step, self.sample)
         self.get_logger().info(f'recording to {path} every {self.time_step} s')
+
+    def _apply(self, values: dict[str, Any], changed: set[str]) -> None:
+        """The timeouts are live (the rest is read-only: it is in the sidecar)."""
+        self.inputs.sensor_timeout = values['sensor_timeout']
 
     def now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -100,8 +93,8 @@ class Recorder(Node):
         except StaleInputs as reason:
             self.get_logger().warn(f'row skipped: {reason}', throttle_duration_sec=5.0)
             return
-        if self.last_cmd is None or now - self.last_cmd_stamp > self.cmd_vel_timeout:
-            self.get_logger().warn('row skipped: no recent /cmd_vel', throttle_duration_sec=5.0)
+        if self.last_cmd is None or now - self.last_cmd_stamp > self.params['cmd_vel_timeout']:
+            self.get_logger().warn('row skipped: no recent cmd_vel', throttle_duration_sec=5.0)
             return
         self.writer.write(*features, *self.last_cmd)
 
@@ -111,18 +104,8 @@ class Recorder(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = Recorder()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+main = main_for(Recorder, 'recorder')
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    main()

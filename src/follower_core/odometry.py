@@ -26,6 +26,16 @@ N = 192 and a 50 Hz encoder rate, 0.053 m/s and 0.54 rad/s), so ``velocity_windo
 it over the last k intervals: v = sum(D_c) / sum(dt), as diff_drive_controller's
 ``velocity_rolling_window_size`` does (that one averages the per-step velocities; the ratio of
 sums is the same for equal dt and weights short intervals correctly otherwise).
+
+Plausibility (given ``max_wheel_speed``): a wheel cannot turn more than
+``margin x max_wheel_speed x dt`` in dt seconds, i.e. ``margin x max_wheel_speed x dt x N / 2 pi``
+ticks (plus one tick of quantisation). A reading beyond that (a corrupted message, a counter
+reset by a driver restart, a wrong counter width) is rejected: the pose and twist are left as
+they were, :attr:`EncoderOdometry.last_fault` says why, and the counters are latched at the
+new reading, so a counter reset costs one interval and a single corrupted reading two.
+
+``ODOMETRY_TABLE`` is the odometry node's parameter table (the robot rows come from
+follower_core.robot.ROBOT_TABLE), the one source of ``follower_drivers/config/odometry.yaml``.
 """
 from __future__ import annotations
 
@@ -33,9 +43,44 @@ import collections
 import dataclasses
 import math
 
+from follower_core.parameters import Param, Table, table
+
 # Below this heading change (rad) the arc formula divides by nearly zero; the midpoint rule
 # agrees with it to O(da**2 * D_c), far below a tick there.
 _SMALL_ANGLE = 1e-6
+# Variance of what a planar odometry does not observe (z, roll, pitch and their rates): large,
+# so that a fusing filter ignores it.
+UNOBSERVED_VARIANCE = 1e6
+DEFAULT_TICK_PLAUSIBILITY_MARGIN = 1.5
+TICK_SLACK = 1          # ticks: a reading is quantised to one tick either way
+
+# The odometry node's own parameters; every row is live (read where it is used, the velocity
+# window resized at once).
+ODOMETRY_TABLE: Table = table(
+    Param('left_joint_name', 'left_wheel_joint',
+          'JointState name of the left wheel in wheel/encoders'),
+    Param('right_joint_name', 'right_wheel_joint', 'JointState name of the right wheel'),
+    Param('odom_frame_id', 'odom', 'header.frame_id of odom (REP 105)'),
+    Param('base_frame_id', 'base_link', 'child_frame_id of odom, the robot body (REP 105)'),
+    Param('velocity_rolling_window_size', 1,
+          'encoder intervals the twist is averaged over (1 = per message)', unit='intervals',
+          low=1, high=100),
+    Param('pose_covariance_diagonal', [1e-3, 1e-3, UNOBSERVED_VARIANCE, UNOBSERVED_VARIANCE,
+                                       UNOBSERVED_VARIANCE, 1e-2],
+          'x, y, z, roll, pitch, yaw variances (m^2, rad^2); 1e6 = not measured; the twist '
+          'variances come from the tick quantisation', low=0.0),
+    Param('tick_plausibility_margin', DEFAULT_TICK_PLAUSIBILITY_MARGIN,
+          'a tick step beyond margin x max_wheel_speed x dt is rejected (not integrated, '
+          'reported on diagnostics)', unit='1', low=1.0, high=100.0),
+)
+
+
+def max_plausible_ticks(max_wheel_speed: float, dt: float, ticks_per_revolution: int,
+                        margin: float = DEFAULT_TICK_PLAUSIBILITY_MARGIN) -> float:
+    """Largest |tick step| a wheel can make in dt seconds (dt <= 0 or unknown: the slack only)."""
+    elapsed = dt if math.isfinite(dt) and dt > 0.0 else 0.0
+    return margin * max_wheel_speed * elapsed * ticks_per_revolution / (2.0 * math.pi) \
+        + TICK_SLACK
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,7 +129,9 @@ class EncoderOdometry:
     """Integrate the pose of a differential-drive robot from raw encoder counters (eqs. 15-21)."""
 
     def __init__(self, wheel_radius: float, wheel_separation: float,
-                 ticks_per_revolution: int, counter_bits: int, velocity_window: int = 1) -> None:
+                 ticks_per_revolution: int, counter_bits: int, velocity_window: int = 1,
+                 max_wheel_speed: float | None = None,
+                 plausibility_margin: float = DEFAULT_TICK_PLAUSIBILITY_MARGIN) -> None:
         for name, value in (('wheel_radius', wheel_radius),
                             ('wheel_separation', wheel_separation)):
             if not (math.isfinite(value) and value > 0.0):
@@ -96,8 +143,20 @@ class EncoderOdometry:
             raise ValueError(f'counter_bits must be in 2..63, got {counter_bits!r}')
         if int(velocity_window) != velocity_window or velocity_window < 1:
             raise ValueError(f'velocity_window must be an integer >= 1, got {velocity_window!r}')
+        if max_wheel_speed is not None and not (math.isfinite(max_wheel_speed)
+                                                and max_wheel_speed > 0.0):
+            raise ValueError(f'max_wheel_speed must be a positive finite number, '
+                             f'got {max_wheel_speed!r}')
+        if not (math.isfinite(plausibility_margin) and plausibility_margin >= 1.0):
+            raise ValueError(f'plausibility_margin must be >= 1, got {plausibility_margin!r}')
         self.wheel_separation = float(wheel_separation)
+        self.ticks_per_revolution = int(ticks_per_revolution)
         self.counter_bits = int(counter_bits)
+        # None: no plausibility check (the simulator's closed loop); both may change live.
+        self.max_wheel_speed = None if max_wheel_speed is None else float(max_wheel_speed)
+        self.plausibility_margin = float(plausibility_margin)
+        # Why the last update was rejected, or None when it was integrated.
+        self.last_fault: str | None = None
         # Eqs. 16-17: metres of rim travel per tick.
         self.metres_per_tick = 2.0 * math.pi * float(wheel_radius) / int(ticks_per_revolution)
         self._last_ticks: tuple[int, int] | None = None
@@ -130,6 +189,12 @@ class EncoderOdometry:
         return (speed_step ** 2 / 24.0,
                 (speed_step / self.wheel_separation) ** 2 / 6.0)
 
+    def set_velocity_window(self, size: int) -> None:
+        """Average the twist over ``size`` intervals from now on (the newest ones are kept)."""
+        if int(size) != size or size < 1:
+            raise ValueError(f'velocity_window must be an integer >= 1, got {size!r}')
+        self._window = collections.deque(self._window, maxlen=int(size))
+
     def reset(self, x: float = 0.0, y: float = 0.0, theta: float = 0.0) -> None:
         """Set the pose (twist and its window zeroed); the latched counters are kept."""
         for name, value in (('x', x), ('y', y), ('theta', theta)):
@@ -145,17 +210,29 @@ class EncoderOdometry:
         is not a positive finite number (a repeated or reordered stamp), the distance is still
         integrated into the pose but the twist keeps its previous value: there is nothing to
         divide by, and the interval stays out of the velocity window. Raises ValueError for
-        non-finite or fractional counters (the state is left untouched).
+        non-finite or fractional counters (the state is left untouched). With
+        ``max_wheel_speed`` set, a tick step no wheel can make in dt is rejected (see the
+        module docstring): the state is returned unchanged and :attr:`last_fault` says why.
         """
         ticks = (_as_tick(left_ticks, 'left'), _as_tick(right_ticks, 'right'))
+        self.last_fault = None
         if self._last_ticks is None:
             self._last_ticks = ticks
             return self._state
-        d_left = self.metres_per_tick * tick_delta(ticks[0], self._last_ticks[0],
-                                                   self.counter_bits)     # eq. 16
-        d_right = self.metres_per_tick * tick_delta(ticks[1], self._last_ticks[1],
-                                                    self.counter_bits)    # eq. 17
+        steps = (tick_delta(ticks[0], self._last_ticks[0], self.counter_bits),
+                 tick_delta(ticks[1], self._last_ticks[1], self.counter_bits))
         self._last_ticks = ticks
+        if self.max_wheel_speed is not None:
+            limit = max_plausible_ticks(self.max_wheel_speed, dt, self.ticks_per_revolution,
+                                        self.plausibility_margin)
+            if max(abs(step) for step in steps) > limit:
+                self.last_fault = (
+                    f'implausible encoder step (left {steps[0]:+d}, right {steps[1]:+d} ticks '
+                    f'in dt={dt:g} s; at most {limit:.1f} at {self.plausibility_margin:g} x '
+                    f'max_wheel_speed {self.max_wheel_speed:g} rad/s): not integrated')
+                return self._state
+        d_left = self.metres_per_tick * steps[0]                           # eq. 16
+        d_right = self.metres_per_tick * steps[1]                          # eq. 17
         d_centre = (d_right + d_left) / 2.0                                 # eq. 18
         d_theta = (d_right - d_left) / self.wheel_separation                # eq. 21
         old = self._state

@@ -13,7 +13,9 @@ reach their set-point (load, battery sag, a gain error); on an ideal motor any i
 gives a small, slow overshoot (the error integral of a type-2 loop must vanish), which is why
 the default ki is small relative to kp (docs/control.md).
 
-The default gains below must equal ``follower_control/config/pi_controller.yaml``.
+``PI_TABLE`` is the pi_controller node's parameter table (defaults, units, ranges), the one
+source of ``follower_control/config/pi_controller.yaml`` and the README's rows (a test checks
+both). ``implausible_twist`` is the physical-limit check the node applies to /odom.
 """
 from __future__ import annotations
 
@@ -22,7 +24,9 @@ import math
 
 import numpy as np
 
-# Defaults shared with follower_control/config/pi_controller.yaml (a test checks they match).
+from follower_core.parameters import Param, Table, table
+
+# Defaults of the gains and limits (PI_TABLE below declares them as node parameters).
 DEFAULT_KP_V = 1.5
 DEFAULT_KI_V = 0.15
 DEFAULT_KP_OMEGA = 1.5
@@ -31,6 +35,63 @@ DEFAULT_MAX_CORRECTION_V = 2.0        # m/s, |u_v| limit
 DEFAULT_MAX_CORRECTION_OMEGA = 8.0    # rad/s, |u_omega| limit
 DEFAULT_MAX_INTEGRAL_V = 0.5          # m/s, |ki_v * integral(e_v)| limit
 DEFAULT_MAX_INTEGRAL_OMEGA = 2.0      # rad/s, |ki_omega * integral(e_omega)| limit
+
+
+DEFAULT_PLAUSIBILITY_MARGIN = 1.5    # measured speed beyond margin x limit is a sensor fault
+
+# The pi_controller node's own parameters (the robot description rows come from
+# follower_core.robot.ROBOT_TABLE). Every row is live: gains and limits retune the controller,
+# control_rate recreates the timer, the timeouts and the margin are read where they are used.
+PI_TABLE: Table = table(
+    Param('kp_v', DEFAULT_KP_V, 'proportional gain of the v loop (eq. 5)', unit='1',
+          low=0.0, high=100.0),
+    Param('ki_v', DEFAULT_KI_V, 'integral gain of the v loop (eq. 5)', unit='1/s',
+          low=0.0, high=1000.0),
+    Param('kp_omega', DEFAULT_KP_OMEGA, 'proportional gain of the omega loop (eq. 7)',
+          unit='1', low=0.0, high=100.0),
+    Param('ki_omega', DEFAULT_KI_OMEGA, 'integral gain of the omega loop (eq. 7)', unit='1/s',
+          low=0.0, high=1000.0),
+    Param('max_correction_v', DEFAULT_MAX_CORRECTION_V, 'limit of |u_v|', unit='m/s',
+          low=0.001, high=100.0),
+    Param('max_correction_omega', DEFAULT_MAX_CORRECTION_OMEGA, 'limit of |u_omega|',
+          unit='rad/s', low=0.001, high=100.0),
+    Param('max_integral_v', DEFAULT_MAX_INTEGRAL_V,
+          'limit of |ki_v * integral(e_v)| (anti-windup clamp)', unit='m/s',
+          low=0.001, high=100.0),
+    Param('max_integral_omega', DEFAULT_MAX_INTEGRAL_OMEGA,
+          'limit of |ki_omega * integral(e_omega)|', unit='rad/s', low=0.001, high=100.0),
+    Param('control_rate', 50.0, 'timer rate of eqs. 5-9 (a change recreates the timer)',
+          unit='Hz', low=1.0, high=1000.0),
+    Param('cmd_vel_timeout', 1.25, 'no /cmd_vel for this long -> desired zero, integrators '
+          'reset (2.5 planner time steps)', unit='s', low=0.01, high=10.0),
+    Param('odom_timeout', 0.5, 'no /odom for this long -> zero wheel command (never drive '
+          'blind)', unit='s', low=0.01, high=10.0),
+    Param('odom_plausibility_margin', DEFAULT_PLAUSIBILITY_MARGIN,
+          '/odom with |v| > margin x max_linear_speed or |omega| > margin x max_angular_speed '
+          'is a fault -> zero wheel command until plausible odometry returns', unit='1',
+          low=1.0, high=100.0),
+)
+
+
+def implausible_twist(v: float, omega: float, max_linear_speed: float,
+                      max_angular_speed: float,
+                      margin: float = DEFAULT_PLAUSIBILITY_MARGIN) -> str | None:
+    """Why a measured twist cannot be the robot's, or None when it is physically plausible.
+
+    A robot limited to max_linear_speed / max_angular_speed cannot move faster than that by
+    more than ``margin`` (overshoot, tick quantisation, a push); a measurement beyond it is a
+    sensor or software fault, and controlling towards it (eqs. 8-9 add the measurement to the
+    command) would drive the motors with garbage. NaN and infinities are implausible too.
+    """
+    if not (math.isfinite(v) and math.isfinite(omega)):
+        return f'non-finite odometry twist (v={v}, omega={omega})'
+    if abs(v) > margin * max_linear_speed:
+        return (f'odometry v={v:g} m/s is beyond {margin:g} x max_linear_speed '
+                f'({margin * max_linear_speed:g} m/s)')
+    if abs(omega) > margin * max_angular_speed:
+        return (f'odometry omega={omega:g} rad/s is beyond {margin:g} x max_angular_speed '
+                f'({margin * max_angular_speed:g} rad/s)')
+    return None
 
 
 def _clamp(value: float, low: float, high: float) -> float:
@@ -73,6 +134,11 @@ class PIController:
     def reset(self) -> None:
         """Forget the accumulated integral (e.g. after a stop or a stale input)."""
         self._integral_term = 0.0
+
+    def set_integral_term(self, value: float) -> None:
+        """Start from ``value`` (clamped to the integral limits): carries a retuned loop on."""
+        self._integral_term = _clamp(float(value), self.integral_min, self.integral_max) \
+            if math.isfinite(value) else 0.0
 
     def compute_command(self, error: float, dt: float, *, output_min: float | None = None,
                         output_max: float | None = None) -> float:
@@ -139,6 +205,11 @@ class VelocityPIController:
         """Reset both integrators."""
         self.v_loop.reset()
         self.omega_loop.reset()
+
+    def carry_integrals_from(self, other: 'VelocityPIController') -> None:
+        """Take over another controller's integral terms (a live retune must not jump)."""
+        self.v_loop.set_integral_term(other.v_loop.integral_term)
+        self.omega_loop.set_integral_term(other.omega_loop.integral_term)
 
     def update(self, v_desired: float, omega_desired: float, v_actual: float,
                omega_actual: float, dt: float) -> tuple[float, float]:

@@ -6,6 +6,10 @@ written to CSV with the units in the header; a sidecar JSON (``<file>.meta.json`
 produced them (robot parameters, time step, scenario or robot name, software version). Every
 row is flushed to the OS as it is written, so stopping the recorder at any moment (Ctrl-C,
 SIGTERM, a crash) loses no row already taken.
+
+``RECORDER_TABLE`` is the recorder node's parameter table. What the sidecar states (file, source,
+time step, robot description) is read-only while recording: a change would make the sidecar
+describe rows it did not produce. The timeouts only decide which rows are skipped and are live.
 """
 from __future__ import annotations
 
@@ -21,9 +25,23 @@ from typing import Any
 import numpy as np
 
 import follower_core
+from follower_core.parameters import Param, Table, table
 
 COLUMNS = ('left_cm', 'right_cm', 'x_angle_px', 'close', 'v_mps', 'omega_radps')
 INPUT_COLUMNS = COLUMNS[:4]
+
+RECORDER_TABLE: Table = table(
+    Param('output_path', 'demonstrations.csv',
+          'CSV of [left_cm, right_cm, x_angle_px, close, v, omega] (sidecar .meta.json beside '
+          'it)', read_only=True),
+    Param('source', 'robot', 'robot or scenario name, written to the sidecar', read_only=True),
+    Param('time_step', 0.5, "sampling period, the paper's time step (written to the sidecar)",
+          unit='s', low=0.01, high=10.0, read_only=True),
+    Param('sensor_timeout', 1.0, 'rows are skipped while a sonar or the detector is older than '
+          'this', unit='s', low=0.05, high=60.0),
+    Param('cmd_vel_timeout', 1.0, 'rows are skipped while cmd_vel is older than this', unit='s',
+          low=0.05, high=60.0),
+)
 
 
 def metadata_path(csv_path: str | Path) -> Path:

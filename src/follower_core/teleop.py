@@ -7,10 +7,14 @@ The key layout follows teleop_twist_keyboard (the ROS convention users know)::
     m    ,    .        q / z  all speeds x1.1 / x0.9     w / x  linear only   e / c  angular only
 
 The state is a pure function of the keys pressed; the node only reads the terminal.
+``TELEOP_TABLE`` is the teleop_keyboard node's parameter table (max_linear_speed and
+max_angular_speed are the robot description's rows, follower_core.robot.ROBOT_TABLE).
 """
 from __future__ import annotations
 
 import dataclasses
+
+from follower_core.parameters import Param, Table, table
 
 # key -> (linear direction, angular direction); angular +1 is a left (CCW) turn, REP 103.
 MOVE_BINDINGS: dict[str, tuple[int, int]] = {
@@ -25,6 +29,16 @@ SPEED_BINDINGS: dict[str, tuple[float, float]] = {
 }
 
 HELP = __doc__.split('::', 1)[1].strip('\n').split('\n\n')[0]
+
+# Live: a new speed or turn step applies to the next command, publish_rate recreates the timer.
+TELEOP_TABLE: Table = table(
+    Param('speed', 0.25, 'linear speed per key step (q/z/w/x scale it)', unit='m/s',
+          low=0.0, high=10.0),
+    Param('turn', 1.0, 'angular speed per key step (q/z/e/c scale it)', unit='rad/s',
+          low=0.0, high=50.0),
+    Param('publish_rate', 10.0, 'cmd_vel publish rate (a change recreates the timer)',
+          unit='Hz', low=0.5, high=100.0),
+)
 
 
 @dataclasses.dataclass
