@@ -1,7 +1,10 @@
-"""pi_controller node: /cmd_vel + /odom -> /wheel/command by eqs. 5-9 and 14, with safe stops."""
+"""pi_controller node: cmd_vel + odom -> wheel/command by eqs. 5-9 and 14, with safe stops,
+live parameters (set through the SetParameters service, as ``ros2 param set`` does) and
+implausible odometry treated as a fault."""
 from __future__ import annotations
 
 import math
+import statistics
 
 import pytest
 from geometry_msgs.msg import Twist
@@ -13,9 +16,10 @@ from conftest import RosHarness, package_config
 R, L = 0.0325, 0.099        # follower_bringup/config/robot.yaml
 
 
-def _start(ros: RosHarness):
+def _start(ros: RosHarness, params: dict | None = None):
     process = ros.start('follower_control', 'pi_controller', with_robot_yaml=True,
-                        param_files=(package_config('follower_control', 'pi_controller.yaml'),))
+                        param_files=(package_config('follower_control', 'pi_controller.yaml'),),
+                        params=params)
     commands = ros.subscribe('/wheel/command', JointState)
     controlled = ros.subscribe('/cmd_vel_controlled', Twist)
     cmd_pub = ros.publisher('/cmd_vel', Twist)
@@ -70,7 +74,8 @@ def test_wheel_command_follows_eq_14_and_stops_on_shutdown(ros: RosHarness) -> N
     assert controlled[-1].angular.z == pytest.approx(omega)
 
     count = len(commands)
-    process.interrupt()
+    assert process.interrupt() == 0
+    assert 'Traceback' not in process.log_path.read_text(encoding='utf-8')
     assert ros.spin_until(lambda: len(commands) > count and
                           set(_wheels(commands[-1]).values()) == {0.0}, 5.0), \
         f'no final zero wheel command after Ctrl-C\n{ros.process_outputs()}'
@@ -95,4 +100,119 @@ def test_no_odometry_means_zero_wheels_and_nan_cmd_vel_means_stop(ros: RosHarnes
     ros.spin_for(0.5)
     assert _wheels(commands[-1]) == {'left_wheel_joint': 0.0, 'right_wheel_joint': 0.0}
     assert len(commands) > count
-    assert 'non-finite /cmd_vel' in process.output()
+    assert 'non-finite cmd_vel' in process.output()
+
+
+def _stamp(message: JointState) -> float:
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
+def _settled(ros: RosHarness, commands: list, predicate, timeout: float = 10.0) -> bool:
+    """Spin until the last five wheel commands all satisfy predicate(left, right)."""
+    def check() -> bool:
+        return len(commands) >= 5 and all(
+            predicate(_wheels(m)['left_wheel_joint'], _wheels(m)['right_wheel_joint'])
+            for m in commands[-5:])
+    return ros.spin_until(check, timeout)
+
+
+def test_gains_and_speed_limits_set_at_run_time_change_the_command(ros: RosHarness) -> None:
+    # No integral action, so the command is exactly v_c = kp_v * (v_d - 0) (eqs. 5, 8).
+    process, commands, controlled, cmd_pub, odom_pub = _start(ros, {'ki_v': 0.0,
+                                                                    'ki_omega': 0.0})
+    _feed(ros, [(cmd_pub, lambda: _twist(0.4, 0.0)), (odom_pub, lambda: _odom(0.0, 0.0))])
+    near = (lambda target: lambda left, right: abs(left - target) < 1e-6 and
+            abs(right - target) < 1e-6)
+    assert _settled(ros, commands, near(1.5 * 0.4 / R)), ros.process_outputs()
+
+    (result,) = ros.set_parameters('/pi_controller', {'kp_v': 0.5})
+    assert result.successful, result.reason
+    assert _settled(ros, commands, near(0.5 * 0.4 / R)), \
+        f'kp_v 0.5 did not change the command\n{ros.process_outputs()}'
+    assert controlled[-1].linear.x == pytest.approx(0.2)
+
+    (result,) = ros.set_parameters('/pi_controller', {'max_linear_speed': 0.1})
+    assert result.successful, result.reason
+    # The desired 0.4 m/s is clamped to the new 0.1 m/s limit first: v_c = 0.5 * 0.1.
+    assert _settled(ros, commands, near(0.5 * 0.1 / R)), \
+        f'max_linear_speed 0.1 did not limit the wheels\n{ros.process_outputs()}'
+
+    (result,) = ros.set_parameters('/pi_controller', {'max_wheel_speed': 1.0})
+    assert result.successful, result.reason
+    assert _settled(ros, commands, near(1.0)), ros.process_outputs()
+
+    # Bad values are refused with a reason, the geometry is read-only: nothing changes.
+    (bad,) = ros.set_parameters('/pi_controller', {'kp_v': -1.0})
+    assert not bad.successful
+    (read_only,) = ros.set_parameters('/pi_controller', {'wheel_radius': 0.05})
+    assert not read_only.successful and 'read-only' in read_only.reason.lower()
+    assert _settled(ros, commands, near(1.0)), ros.process_outputs()
+    assert process.returncode is None
+
+
+def test_control_rate_set_at_run_time_changes_the_publish_rate(ros: RosHarness) -> None:
+    _, commands, _, cmd_pub, odom_pub = _start(ros)
+    _feed(ros, [(cmd_pub, lambda: _twist(0.2, 0.0)), (odom_pub, lambda: _odom(0.2, 0.0))])
+    ros.wait_for_messages(commands, 30)
+
+    def period(messages: list) -> float:
+        stamps = [_stamp(m) for m in messages]
+        return statistics.median(b - a for a, b in zip(stamps, stamps[1:]))
+
+    assert period(commands[-20:]) == pytest.approx(0.02, rel=0.25)   # 50 Hz (the yaml)
+    (result,) = ros.set_parameters('/pi_controller', {'control_rate': 10.0})
+    assert result.successful, result.reason
+    count = len(commands)
+    ros.wait_for_messages(commands, count + 12, timeout=20.0)
+    assert period(commands[count + 1:]) == pytest.approx(0.1, rel=0.25)   # the new timer
+
+
+def test_odom_timeout_set_at_run_time_takes_effect(ros: RosHarness) -> None:
+    process, commands, _, cmd_pub, odom_pub = _start(ros)
+    (result,) = ros.set_parameters('/pi_controller', {'odom_timeout': 5.0})
+    assert result.successful, result.reason
+    odom_on = {'on': True}
+    _feed(ros, [(cmd_pub, lambda: _twist(0.4, 0.0))])
+    ros.node.create_timer(0.05, lambda: odom_on['on'] and odom_pub.publish(_odom(0.0, 0.0)))
+    assert _settled(ros, commands, lambda left, right: left > 1.0), ros.process_outputs()
+    stops = process.output().count('not driving blind')     # the start, before any odom
+    odom_on['on'] = False
+    ros.spin_for(1.5)        # three default timeouts without odom: 5 s is the one in force
+    assert _wheels(commands[-1])['left_wheel_joint'] > 1.0, ros.process_outputs()
+    assert process.output().count('not driving blind') == stops
+
+    (result,) = ros.set_parameters('/pi_controller', {'odom_timeout': 0.5})
+    assert result.successful, result.reason
+    assert _settled(ros, commands, lambda left, right: left == right == 0.0, 5.0), \
+        ros.process_outputs()
+    assert process.output().count('not driving blind') == stops + 1
+
+
+def test_implausible_odometry_stops_the_wheels_logged_once_per_episode(ros: RosHarness) -> None:
+    process, commands, _, cmd_pub, odom_pub = _start(ros)
+    state = {'cmd': 0.0, 'v': 0.0, 'omega': 0.0}
+    _feed(ros, [(cmd_pub, lambda: _twist(state['cmd'], 0.0)),
+                (odom_pub, lambda: _odom(state['v'], state['omega']))])
+    ros.wait_for_messages(commands, 10)
+    stopped = lambda left, right: left == right == 0.0   # noqa: E731
+
+    # cmd_vel zero and a measured -5 m/s: eqs. 8-9 would command full reverse.
+    for v, omega in ((-5.0, 0.0), (1e9, 0.0), (0.0, 1e9), (math.inf, 0.0)):
+        state['v'], state['omega'] = v, omega
+        count = len(commands)
+        ros.wait_for_messages(commands, count + 25)      # half a second of control ticks
+        assert all(stopped(*_wheels(m).values()) for m in commands[count:]), \
+            f'odom v={v}, omega={omega} moved the wheels\n{ros.process_outputs()}'
+    assert process.output().count('a sensor fault') == 1, process.output()
+
+    # Plausible odometry returns: control resumes (the wheels follow cmd_vel again).
+    state['v'], state['omega'], state['cmd'] = 0.0, 0.0, 0.4
+    assert _settled(ros, commands, lambda left, right: left > 1.0 and right > 1.0), \
+        ros.process_outputs()
+    assert 'plausible odometry again' in process.output()
+
+    # A second episode is logged again, once.
+    state['v'] = 1.6               # just beyond 1.5 x max_linear_speed (1.0 m/s)
+    assert _settled(ros, commands, stopped), ros.process_outputs()
+    ros.spin_for(0.5)
+    assert process.output().count('a sensor fault') == 2, process.output()
