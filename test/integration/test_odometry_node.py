@@ -1,10 +1,12 @@
-"""odometry node: a published tick sequence (straight line, then a turn) -> the right /odom."""
+"""odometry node: a published tick sequence (straight line, then a turn) -> the right odom;
+implausible tick steps and stamps going backwards never reach odom; parameters are live."""
 from __future__ import annotations
 
 import math
 
 import pytest
 from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
@@ -24,6 +26,22 @@ def _encoders(t: float, left: float, right: float, order: int = 1) -> JointState
     message.name = names[::order]          # joints in either order (ARCHITECTURE.md)
     message.position = positions[::order]
     return message
+
+
+def _latch(ros: RosHarness, encoders, odom: list, t: float, left: int,
+           right: int | None = None) -> None:
+    """Repeat the first sample (best effort) until odom shows the counters are latched.
+
+    Each repeat is a microsecond later: a stamp that is not after the last one is dropped.
+    """
+    repeats = []
+
+    def latched() -> bool:
+        encoders.publish(_encoders(t + 1e-6 * len(repeats), left,
+                                   left if right is None else right))
+        repeats.append(1)
+        return bool(odom)
+    assert ros.spin_until(latched, 10.0), ros.process_outputs()
 
 
 def _plan() -> list[tuple[float, int, int]]:
@@ -61,12 +79,7 @@ def test_tick_sequence_of_a_line_and_a_turn_gives_the_pose(ros: RosHarness,
     # The first message the node receives only latches the counters (and best-effort messages
     # sent before both ends matched are lost): hold the start until /odom shows it is latched.
     t0, left0, right0 = samples[0]
-
-    def latched() -> bool:
-        encoders.publish(_encoders(t0, left0, right0))
-        return bool(odom)
-
-    assert ros.spin_until(latched, 10.0), ros.process_outputs()
+    _latch(ros, encoders, odom, t0, left0, right0)
     for index, (t, left, right) in enumerate(samples):
         encoders.publish(_encoders(t, left, right, order=1 if index % 2 else -1))
         if index == 60:                                  # a malformed message is skipped
@@ -101,4 +114,121 @@ def test_tick_sequence_of_a_line_and_a_turn_gives_the_pose(ros: RosHarness,
     assert moving, 'no /odom during the straight segment'
     assert all(abs(m.twist.twist.linear.x - 0.25) <= TICK / window_time + 1e-9 for m in moving)
     assert moving[-1].twist.covariance[0] == pytest.approx(TICK ** 2 / (24 * window_time ** 2))
-    assert 'bad /wheel/encoders message skipped' in process.output()
+    assert 'bad wheel/encoders message skipped' in process.output()
+
+
+def _start(ros: RosHarness):
+    process = ros.start('follower_drivers', 'odometry', with_robot_yaml=True,
+                        param_files=(package_config('follower_drivers', 'odometry.yaml'),))
+    odom = ros.subscribe('/odom', Odometry)
+    diagnostics = ros.subscribe('/diagnostics', DiagnosticArray)
+    encoders = ros.publisher('/wheel/encoders', JointState, qos_profile_sensor_data)
+    ros.wait_for_subscribers(encoders)
+    ros.wait_for_publishers('/odom')
+    return process, odom, diagnostics, encoders
+
+
+
+
+def _send(ros: RosHarness, encoders, t: float, left: int, right: int) -> None:
+    encoders.publish(_encoders(t, left, right))
+    ros.spin_for(0.01)
+
+
+def _seconds(message) -> float:
+    return message.header.stamp.sec + message.header.stamp.nanosec * 1e-9
+
+
+def _levels(diagnostics: list) -> list[bytes]:
+    return [status.level for array in diagnostics for status in array.status]
+
+
+def _drive_to_end(ros: RosHarness, encoders, odom: list, t: float, ticks: int) -> Odometry:
+    """Repeat the last sample at later stamps until odom shows it; return that odom."""
+    stamp = {'t': t}
+
+    def seen() -> bool:
+        stamp['t'] += 0.02
+        encoders.publish(_encoders(stamp['t'], ticks, ticks))
+        return bool(odom) and _seconds(odom[-1]) >= t
+    assert ros.spin_until(seen, 10.0), ros.process_outputs()
+    return odom[-1]
+
+
+def test_a_30000_tick_jump_is_not_integrated_and_is_reported(ros: RosHarness) -> None:
+    process, odom, diagnostics, encoders = _start(ros)
+    base = 1000
+    _latch(ros, encoders, odom, 1.0, base)
+    t = 1.0
+    for _ in range(5):                                    # standing still
+        t += 0.02
+        _send(ros, encoders, t, base, base)
+    t += 0.02
+    _send(ros, encoders, t, base + 30000, base)          # one corrupted reading: 1595 m/s
+    assert ros.spin_until(lambda: DiagnosticStatus.ERROR in _levels(diagnostics), 10.0), \
+        f'no ERROR diagnostic for a +30000 tick step\n{ros.process_outputs()}'
+    error = next(s for a in diagnostics for s in a.status if s.level == DiagnosticStatus.ERROR)
+    assert 'implausible encoder step' in error.message and error.name.startswith('odometry')
+    # Then the robot drives on at 0.25 m/s for 0.4 s (94 ticks): only that is integrated.
+    step = round(0.25 * 0.02 / TICK)
+    ticks = base
+    for _ in range(20):
+        t += 0.02
+        ticks += step
+        _send(ros, encoders, t, ticks, ticks)
+    last = _drive_to_end(ros, encoders, odom, t, ticks)
+    assert last.pose.pose.position.x == pytest.approx(20 * step * TICK, abs=2 * step * TICK)
+    assert abs(last.pose.pose.position.y) < 1e-9 and last.pose.pose.orientation.z == 0.0
+    assert max(abs(m.twist.twist.linear.x) for m in odom) < 0.3, 'the jump reached odom'
+    assert max(abs(m.pose.pose.position.x) for m in odom) < 0.2
+    assert _levels(diagnostics)[-1] == DiagnosticStatus.OK       # readings plausible again
+    # The corrupted reading and the return from it are one episode: one log line.
+    assert process.output().count('implausible encoder step') == 1, process.output()
+    assert 'odometry resumes' in process.output()
+
+
+def test_stamps_going_backwards_are_dropped_not_republished(ros: RosHarness) -> None:
+    process, odom, _, encoders = _start(ros)
+    base = 500
+    _latch(ros, encoders, odom, 2.0, base)
+    step = round(0.25 * 0.02 / TICK)
+    t, ticks = 2.0, base
+    for k in range(30):
+        t += 0.02
+        ticks += step
+        # every tenth message carries a stamp from the past (a reordered or replayed one)
+        _send(ros, encoders, t - 1.0 if k % 10 == 5 else t, ticks, ticks)
+    last = _drive_to_end(ros, encoders, odom, t, ticks)
+    stamps = [_seconds(m) for m in odom]
+    assert all(b > a for a, b in zip(stamps, stamps[1:])), f'odom stamps went back: {stamps}'
+    assert min(stamps) >= 2.0
+    # Nothing is lost by dropping: the next reading carries the ticks of the dropped one.
+    assert last.pose.pose.position.x == pytest.approx(30 * step * TICK, abs=1e-9)
+    assert 'is not after the last one' in process.output()
+
+
+def test_parameters_set_at_run_time_take_effect_or_are_refused(ros: RosHarness) -> None:
+    _, odom, diagnostics, encoders = _start(ros)
+    _latch(ros, encoders, odom, 1.0, 0)
+    (result,) = ros.set_parameters('/odometry', {'odom_frame_id': 'odom_b'})
+    assert result.successful, result.reason
+    step = round(0.25 * 0.02 / TICK)              # 0.25 m/s = 7.7 rad/s at the wheels
+    last = _drive_to_end(ros, encoders, odom, 1.02, step)
+    assert last.header.frame_id == 'odom_b'
+    assert DiagnosticStatus.ERROR not in _levels(diagnostics)
+
+    # A motor limit of 2 rad/s makes the same 7.7 rad/s implausible: rejected at once.
+    (result,) = ros.set_parameters('/odometry', {'max_wheel_speed': 2.0})
+    assert result.successful, result.reason
+    t, ticks = _seconds(last), step
+    for _ in range(5):
+        t += 0.02
+        ticks += step
+        _send(ros, encoders, t, ticks, ticks)
+    assert ros.spin_until(lambda: DiagnosticStatus.ERROR in _levels(diagnostics), 10.0), \
+        ros.process_outputs()
+
+    (read_only,) = ros.set_parameters('/odometry', {'ticks_per_revolution': 100})
+    assert not read_only.successful and 'read-only' in read_only.reason.lower()
+    (bad,) = ros.set_parameters('/odometry', {'pose_covariance_diagonal': [1.0, 2.0]})
+    assert not bad.successful and '6 entries' in bad.reason
