@@ -211,3 +211,49 @@ def test_twist_variance_is_one_tick_over_the_window_and_none_before_any_interval
     odometry.update(20, 20, 0.02)                # a window twice as long: a quarter
     assert odometry.twist_variance() == pytest.approx(
         ((TICK / 0.04) ** 2 / 24, (TICK / 0.04 / L) ** 2 / 6))
+
+
+def test_a_tick_step_beyond_the_motor_limit_is_rejected_not_integrated():
+    # 32 rad/s x 0.02 s x 1.5 = 0.96 rad = 29.3 ticks (+1 of quantisation) per interval.
+    odometry = EncoderOdometry(R, L, N, BITS, max_wheel_speed=32.0, plausibility_margin=1.5)
+    odometry.update(1000, 1000, 0.02)
+    state = odometry.update(1030, 1030, 0.02)                 # 30 ticks: at the limit
+    assert odometry.last_fault is None and state.x == pytest.approx(30 * TICK)
+    before = odometry.update(1030 + 30000, 1030, 0.02)        # one corrupted reading
+    assert 'implausible encoder step' in odometry.last_fault
+    assert (before.x, before.y, before.theta, before.v) == (state.x, state.y, state.theta,
+                                                            state.v)
+    odometry.update(1030, 1030, 0.02)                        # back from it: also rejected
+    assert odometry.last_fault is not None
+    after = odometry.update(1040, 1040, 0.02)                 # plausible again: integrated
+    assert odometry.last_fault is None
+    assert after.x == pytest.approx(40 * TICK) and after.v == pytest.approx(10 * TICK / 0.02)
+
+
+def test_the_plausible_step_grows_with_dt_and_the_limit_is_live():
+    odometry = EncoderOdometry(R, L, N, BITS, max_wheel_speed=32.0)
+    odometry.update(0, 0, 0.02)
+    odometry.update(200, 200, 0.2)       # 200 ticks in 0.2 s: 32 rad/s x 0.2 s x 1.5 = 293
+    assert odometry.last_fault is None
+    odometry.update(202, 202, 0.0)       # no time passed: only the one-tick slack
+    assert odometry.last_fault is not None
+    odometry.max_wheel_speed = 1.0       # a live change of the motor limit
+    odometry.update(222, 222, 0.02)      # 20 ticks in 0.02 s is 33 rad/s
+    assert odometry.last_fault is not None
+    plain = EncoderOdometry(R, L, N, BITS)   # no limit given: no check (the closed loop)
+    plain.update(0, 0, 0.02)
+    plain.update(30000, 0, 0.02)
+    assert plain.last_fault is None
+
+
+def test_velocity_window_can_be_resized():
+    odometry = EncoderOdometry(R, L, N, BITS, velocity_window=1)
+    odometry.update(0, 0, 0.02)
+    odometry.update(10, 10, 0.02)
+    odometry.update(30, 30, 0.02)
+    assert odometry.state.v == pytest.approx(20 * TICK / 0.02)
+    odometry.set_velocity_window(3)
+    odometry.update(40, 40, 0.02)
+    assert odometry.state.v == pytest.approx(30 * TICK / 0.04)   # the kept interval + the new
+    with pytest.raises(ValueError):
+        odometry.set_velocity_window(0)

@@ -139,3 +139,24 @@ def test_step_metrics_of_an_overshooting_response_and_a_step_down():
     down = step_metrics(t, 2.0 - 2.0 * y, 0.0, initial=2.0)
     assert down.overshoot_percent == pytest.approx(16.3, abs=0.05)
     assert step_metrics(t, 0.5 * y, 1.0).settling_time == math.inf
+
+
+@pytest.mark.parametrize('v, omega', [(-5.0, 0.0), (1e9, 0.0), (0.0, -1e9), (1.51, 0.0),
+                                      (0.0, 6.1), (math.nan, 0.0), (0.0, math.inf)])
+def test_odometry_beyond_the_physical_limits_is_implausible(v, omega):
+    assert pi.implausible_twist(v, omega, 1.0, 4.0, 1.5) is not None
+
+
+@pytest.mark.parametrize('v, omega', [(0.0, 0.0), (1.04, -4.0), (-1.5, 6.0)])
+def test_odometry_within_the_limits_is_plausible(v, omega):
+    assert pi.implausible_twist(v, omega, 1.0, 4.0, 1.5) is None
+
+
+def test_a_retuned_controller_carries_the_integral_on():
+    old = VelocityPIController(ki_v=1.0)
+    for _ in range(10):
+        old.update(0.5, 0.0, 0.4, 0.0, 0.02)
+    new = VelocityPIController(kp_v=0.5, ki_v=1.0)
+    new.carry_integrals_from(old)
+    assert old.v_loop.integral_term > 0.0
+    assert new.v_loop.integral_term == pytest.approx(old.v_loop.integral_term)
