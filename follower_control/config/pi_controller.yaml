@@ -2,7 +2,7 @@
 # The robot geometry (wheel_radius, wheel_separation, max_*_speed) comes from
 # follower_bringup/config/robot.yaml, which launchers pass to every node.
 # Names and defaults equal follower_core.pi_controller.PI_TABLE (test/core/test_parameter_tables.py).
-pi_controller:
+/**/pi_controller:     # any namespace (a plain key only matches /pi_controller)
   ros__parameters:
     kp_v: 1.5                   # proportional gain of the v loop, 1/1 (eq. 5)
     ki_v: 0.15                  # integral gain of the v loop, 1/s (eq. 5)

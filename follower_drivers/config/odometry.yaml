@@ -2,7 +2,7 @@
 # wheel_radius, wheel_separation, ticks_per_revolution, encoder_counter_bits and
 # max_wheel_speed come from follower_bringup/config/robot.yaml (pass that file too).
 # Names and defaults equal follower_core.odometry.ODOMETRY_TABLE (test/core/test_parameter_tables.py).
-odometry:
+/**/odometry:          # any namespace (a plain key only matches /odometry)
   ros__parameters:
     left_joint_name: left_wheel_joint  # JointState name of the left wheel in wheel/encoders
     right_joint_name: right_wheel_joint  # JointState name of the right wheel

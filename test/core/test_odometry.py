@@ -195,7 +195,7 @@ def test_velocity_window_must_be_a_positive_integer(window):
 
 def test_node_yaml_uses_the_per_interval_twist_that_the_closed_loop_runner_mirrors():
     config = Path(__file__).resolve().parents[2] / 'follower_drivers' / 'config' / 'odometry.yaml'
-    params = yaml.safe_load(config.read_text(encoding='utf-8'))['odometry']['ros__parameters']
+    params = yaml.safe_load(config.read_text(encoding='utf-8'))['/**/odometry']['ros__parameters']
     assert params['velocity_rolling_window_size'] == 1
 
 

@@ -29,7 +29,7 @@ def test_default_gains_meet_the_papers_step_response(tau, which, target):
 
 def test_library_defaults_match_the_node_yaml():
     with CONFIG.open(encoding='utf-8') as stream:
-        params = yaml.safe_load(stream)['pi_controller']['ros__parameters']
+        params = yaml.safe_load(stream)['/**/pi_controller']['ros__parameters']
     assert params['kp_v'] == pi.DEFAULT_KP_V
     assert params['ki_v'] == pi.DEFAULT_KI_V
     assert params['kp_omega'] == pi.DEFAULT_KP_OMEGA
