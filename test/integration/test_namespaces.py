@@ -1,11 +1,12 @@
 """Two simulated robots under two namespaces in one ROS domain, without crosstalk.
 
-Each robot is odometry, pi_controller and recorder started with ``--ros-args -r __ns:=/robotN`` (their topic
-names are relative) and a mock motor in the test: it turns each robot's wheel/command into
-encoder counters on that robot's wheel/encoders (ideal motors), so the loop cmd_vel ->
-pi_controller -> wheel/command -> motor -> wheel/encoders -> odometry -> odom -> pi_controller is
-closed per robot. Robot 1 is told to drive forward, robot 2 to turn on the spot: each must do
-its own motion only, and every topic of every node must stay inside its namespace.
+Each robot is odometry, pi_controller and recorder started with
+``--ros-args -r __ns:=/robotN`` (their topic names are relative) and a mock motor in the test:
+it turns each robot's wheel/command into encoder counters on that robot's wheel/encoders
+(ideal motors), so the loop cmd_vel -> pi_controller -> wheel/command -> motor ->
+wheel/encoders -> odometry -> odom -> pi_controller is closed per robot. Robot 1 is told to
+drive forward, robot 2 to turn on the spot: each must do its own motion only, and every topic
+of every node must stay inside its namespace.
 """
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ GLOBAL_TOPICS = {'/rosout', '/parameter_events'}   # ROS's own, global by design
 
 
 class MockMotors:
-    """Ideal motors of one robot: wheel angles integrate the commanded speeds (the test's clock)."""
+    """Ideal motors of one robot: the wheel angles integrate the commanded speeds."""
 
     def __init__(self, ros: RosHarness, namespace: str) -> None:
         self.ros = ros

@@ -128,8 +128,6 @@ def _start(ros: RosHarness):
     return process, odom, diagnostics, encoders
 
 
-
-
 def _send(ros: RosHarness, encoders, t: float, left: int, right: int) -> None:
     encoders.publish(_encoders(t, left, right))
     ros.spin_for(0.01)
