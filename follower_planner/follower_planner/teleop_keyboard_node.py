@@ -8,13 +8,15 @@ instead of the planner (with pi_controller, drivers and the recorder), in a real
 The key layout is teleop_twist_keyboard's (follower_core.teleop). The terminal is put in cbreak
 mode (keys arrive one by one, unechoed; ISIG stays on), so Ctrl-C is the terminal's SIGINT and
 follower_ros.runner turns it into a clean stop: the zero twist is delivered
-(follower_ros.shutdown.publish_final), the terminal restored, exit status 0. SIGTERM does the
-same. Parameters (follower_core.teleop.TELEOP_TABLE and the robot's speed limits) are live.
+(follower_ros.shutdown.publish_final), the terminal restored, exit status 0. SIGTERM and a
+closed terminal (SIGHUP, or end of input) do the same. Parameters
+(follower_core.teleop.TELEOP_TABLE and the robot's speed limits) are live.
 """
 from __future__ import annotations
 
 import os
 import select
+import signal
 import sys
 import termios
 import tty
@@ -60,7 +62,10 @@ class TeleopKeyboard(Node):
 
     def tick(self) -> None:
         while select.select([self.terminal_fd], [], [], 0.0)[0]:
-            data = os.read(self.terminal_fd, 1)
+            try:
+                data = os.read(self.terminal_fd, 1)
+            except OSError:                           # EIO: the terminal hung up
+                data = b''
             if not data:                              # the terminal went away: stop driving
                 raise KeyboardInterrupt
             if self.teleop.press(data.decode('utf-8', errors='ignore')):
@@ -89,6 +94,10 @@ def _twist(v: float, omega: float) -> Twist:
     return message
 
 
+def _hang_up(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main(args: list[str] | None = None) -> None:
     """Run teleop on the terminal of standard input (exit 1 without one, 0 on Ctrl-C)."""
     if not sys.stdin.isatty():
@@ -96,11 +105,17 @@ def main(args: list[str] | None = None) -> None:
         sys.exit(1)
     fd = sys.stdin.fileno()
     saved = termios.tcgetattr(fd)
+    # A closed terminal (SIGHUP) is a stop request too, with the final zero twist.
+    previous = signal.signal(signal.SIGHUP, _hang_up)
     try:
         tty.setcbreak(fd)
         status = run(lambda: TeleopKeyboard(fd), args=args, name='teleop_keyboard')
     finally:
-        termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+        signal.signal(signal.SIGHUP, previous)
+        try:
+            termios.tcsetattr(fd, termios.TCSADRAIN, saved)
+        except termios.error:                         # the terminal is gone
+            pass
     if status:
         sys.exit(status)
 

@@ -27,7 +27,7 @@ def _take_terminal() -> None:
     fcntl.ioctl(0, termios.TIOCSCTTY, 0)
 
 
-@pytest.mark.parametrize('stop', ['ctrl-c', 'sigterm'])
+@pytest.mark.parametrize('stop', ['ctrl-c', 'sigterm', 'hang-up'])
 def test_teleop_keys_drive_cmd_vel_params_are_live_and_a_stop_sends_zero(
         ros: RosHarness, stop: str) -> None:
     received = ros.subscribe('/cmd_vel', Twist)
@@ -60,12 +60,17 @@ def test_teleop_keys_drive_cmd_vel_params_are_live_and_a_stop_sends_zero(
         count = len(received)
         if stop == 'ctrl-c':
             os.write(controller, b'\x03')               # typed Ctrl-C (cbreak keeps ISIG)
-        else:
+        elif stop == 'sigterm':
             process.send_signal(signal.SIGTERM)
+        else:
+            os.close(controller)                       # the terminal window is closed
+            controller = None
         assert process.wait(timeout=15) == 0
         assert ros.spin_until(lambda: len(received) > count and received[-1].linear.x == 0.0,
                               5.0)
         assert received[-1].linear.x == 0.0 and received[-1].angular.z == 0.0
+        if controller is None:
+            return
         after = termios.tcgetattr(controller)
         assert after[3] & (termios.ICANON | termios.ECHO) == \
             before[3] & (termios.ICANON | termios.ECHO), 'terminal mode not restored'
@@ -82,7 +87,8 @@ def test_teleop_keys_drive_cmd_vel_params_are_live_and_a_stop_sends_zero(
     finally:
         if process.poll() is None:
             process.kill()
-        os.close(controller)
+        if controller is not None:
+            os.close(controller)
 
 
 def test_teleop_without_a_terminal_says_so(ros: RosHarness) -> None:
