@@ -216,3 +216,9 @@ def test_implausible_odometry_stops_the_wheels_logged_once_per_episode(ros: RosH
     assert _settled(ros, commands, stopped), ros.process_outputs()
     ros.spin_for(0.5)
     assert process.output().count('a sensor fault') == 2, process.output()
+
+    # The margin is live: at 2 x max_linear_speed, 1.6 m/s is plausible and control resumes.
+    (result,) = ros.set_parameters('/pi_controller', {'odom_plausibility_margin': 2.0})
+    assert result.successful, result.reason
+    assert _settled(ros, commands, lambda left, right: left != 0.0 and right != 0.0), \
+        ros.process_outputs()
