@@ -30,7 +30,7 @@ from follower_core.robot import ROBOT_TABLE
 from follower_core.teleop import HELP, TELEOP_TABLE, KeyTeleop
 from follower_ros.params import declare_table
 from follower_ros.qos import COMMAND_QOS
-from follower_ros.runner import run
+from follower_ros.runner import request_stop, run
 from follower_ros.shutdown import publish_final
 
 TABLE = merge(TELEOP_TABLE, select_rows(ROBOT_TABLE, ('max_linear_speed', 'max_angular_speed')))
@@ -94,10 +94,6 @@ def _twist(v: float, omega: float) -> Twist:
     return message
 
 
-def _hang_up(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def main(args: list[str] | None = None) -> None:
     """Run teleop on the terminal of standard input (exit 1 without one, 0 on Ctrl-C)."""
     if not sys.stdin.isatty():
@@ -106,7 +102,7 @@ def main(args: list[str] | None = None) -> None:
     fd = sys.stdin.fileno()
     saved = termios.tcgetattr(fd)
     # A closed terminal (SIGHUP) is a stop request too, with the final zero twist.
-    previous = signal.signal(signal.SIGHUP, _hang_up)
+    previous = signal.signal(signal.SIGHUP, request_stop)
     try:
         tty.setcbreak(fd)
         status = run(lambda: TeleopKeyboard(fd), args=args, name='teleop_keyboard')

@@ -1,8 +1,10 @@
 """The one ``main()`` of every follower node (the Jazzy shape of ros2/demos, plus safety).
 
-- rclpy is initialised without its own signal handlers, and SIGINT and SIGTERM both raise
-  KeyboardInterrupt in Python: the context stays up while ``destroy_node()`` publishes the
-  final stop command, and a requested stop exits 0 without a traceback.
+- rclpy is initialised without its own signal handlers; SIGINT and SIGTERM only set a stop
+  flag that the spin loop checks between callbacks (an exception raised asynchronously inside
+  rclpy's C++ bindings would turn into a RuntimeError there). The context stays up while
+  ``destroy_node()`` publishes the final stop command, and a requested stop exits 0 without a
+  traceback. A callback may also end the run with ``request_stop()`` or KeyboardInterrupt.
 - The executor spins with a wall-clock timeout, so a stop request is seen even when simulated
   time stands still (no /clock) and the wait set would otherwise block for ever.
 - A start-up failure (bad parameter, missing hardware, bad model file) is one log line and
@@ -37,19 +39,34 @@ STARTUP_ERRORS: tuple[type[BaseException], ...] = (StartupError, ParameterExcept
 SPIN_PERIOD = 0.2   # s of wall time between checks for a stop request
 
 
-def _raise_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
+_stop_requested = False
+
+
+def request_stop(*_: object) -> None:
+    """Ask the running spin loop to stop (also the SIGINT/SIGTERM handler); async-safe."""
+    global _stop_requested
+    _stop_requested = True
+
+
+def stop_requested() -> bool:
+    """True once a stop was requested (for nodes that run a loop of their own)."""
+    return _stop_requested
 
 
 def run_nodes(factories: Sequence[NodeFactory], args: list[str] | None = None,
-              name: str = 'follower') -> int:
+              name: str = 'follower', name_by_factory: bool = True) -> int:
     """Build the nodes in order, spin them on one executor, destroy them in reverse order.
+
+    A start-up failure is named by the failing factory's ``__name__`` (``name_by_factory``)
+    or by ``name``.
 
     Returns the exit status: 0 after a requested stop (SIGINT, SIGTERM, context shutdown),
     1 after a start-up failure or an exception in a callback.
     """
+    global _stop_requested
+    _stop_requested = False
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, _raise_interrupt)
+    previous = {sig: signal.signal(sig, request_stop)
                 for sig in (signal.SIGINT, signal.SIGTERM)}
     nodes: list[Node] = []
     executor = SingleThreadedExecutor()
@@ -58,12 +75,14 @@ def run_nodes(factories: Sequence[NodeFactory], args: list[str] | None = None,
         for factory in factories:
             nodes.append(factory())
             executor.add_node(nodes[-1])
-        while rclpy.ok():
+            if _stop_requested:
+                break
+        while rclpy.ok() and not _stop_requested:
             executor.spin_once(timeout_sec=SPIN_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except STARTUP_ERRORS as exc:
-        if len(nodes) == len(factories) or len(factories) == 1:
+        if len(nodes) == len(factories) or not name_by_factory:
             where = name
         else:
             where = _factory_name(factories[len(nodes)])
@@ -98,7 +117,8 @@ def _factory_name(factory: NodeFactory) -> str:
 
 def run(factory: NodeFactory, args: list[str] | None = None, name: str | None = None) -> int:
     """``run_nodes`` for one node; ``name`` labels the log lines (the node's name)."""
-    return run_nodes([factory], args=args, name=name or _factory_name(factory))
+    return run_nodes([factory], args=args, name=name or _factory_name(factory),
+                     name_by_factory=False)
 
 
 def main_for(factory: NodeFactory, name: str) -> Callable[[list[str] | None], None]:
