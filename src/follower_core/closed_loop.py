@@ -42,6 +42,7 @@ from follower_core.pi_controller import VelocityPIController
 from follower_core.planner_inputs import PlannerInputs, StaleInputs
 from follower_core.robot import RobotParams
 from follower_core.sim import Scenario, World, load_scenario
+from follower_core.sim.evaluation import REACH_DISTANCE
 
 # A policy maps the planner's feature row [left cm, right cm, x_angle px, close] to the
 # desired (v m/s, omega rad/s); a labeler has the same signature (it is never executed).
@@ -333,7 +334,7 @@ def _apply_noise(command: tuple[float, float], noise: ExecutionNoise,
             command[1] + float(rng.normal(0.0, noise.omega_std)))
 
 
-def evaluate(episode: Episode, *, rest_distance: float = 0.6, rest_steps: int = 3,
+def evaluate(episode: Episode, *, rest_distance: float = REACH_DISTANCE, rest_steps: int = 3,
              rest_speed: float = 0.03) -> dict[str, Any]:
     """Summary of an episode: did the robot follow the ball, rest at it, touch nothing?
 

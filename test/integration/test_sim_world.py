@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 import statistics
 import time
 
@@ -16,6 +17,7 @@ from sensor_msgs.msg import Image, JointState, Range
 from std_msgs.msg import Bool, Float64
 
 from conftest import RosHarness, package_config
+from follower_core.sim.evaluation import REACH_DISTANCE
 
 DRIVER_CONFIGS = tuple(package_config('follower_drivers', name) for name in (
     'sim_world.yaml', 'camera.yaml', 'ultrasonic.yaml', 'motor_driver.yaml'))
@@ -39,7 +41,7 @@ def _sim_rate(messages: list) -> float:
     return 1.0 / statistics.fmean(kept)
 
 
-def _start_sim(ros: RosHarness, param_files: tuple = (), **params):
+def _start_sim(ros: RosHarness, param_files: tuple = (), ros_args: tuple = (), **params):
     """Start sim_world with the shipped configs and `params` for the sim_world node.
 
     The overrides go in a node-keyed file after sim_world.yaml: ROS lets a node-keyed file
@@ -49,7 +51,8 @@ def _start_sim(ros: RosHarness, param_files: tuple = (), **params):
     overrides.write_text(yaml.safe_dump(
         {'sim_world': {'ros__parameters': {'scenario': 'env1', **params}}}))
     return ros.start('follower_drivers', 'sim_world', with_robot_yaml=True,
-                     param_files=DRIVER_CONFIGS + (overrides,) + tuple(param_files))
+                     param_files=DRIVER_CONFIGS + (overrides,) + tuple(param_files),
+                     ros_args=tuple(ros_args))
 
 
 def _clock_time(clock: list) -> float:
@@ -215,3 +218,85 @@ def test_in_process_mock_motor_driver_stops_the_simulated_wheels_when_destroyed(
             ros.executor.remove_node(node)
             if node is not motor:
                 node.destroy_node()
+
+
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
+def test_a_stop_signal_ends_sim_world_with_status_0_and_no_traceback(
+        ros: RosHarness, sig: int) -> None:
+    clock = ros.subscribe('/clock', Clock)
+    encoders = ros.subscribe('/wheel/encoders', JointState, qos_profile_sensor_data)
+    sim = _start_sim(ros, real_time_factor=2.0)
+    for received in (clock, encoders):          # the world and its mock drivers are running
+        ros.wait_for_messages(received, 1, timeout=30.0)
+    sim.popen.send_signal(sig)
+    assert sim.wait(timeout=20.0) == 0, sim.output()
+    assert 'Traceback' not in sim.output() and 'RCLError' not in sim.output(), sim.output()
+
+
+def _sim_per_wall(ros: RosHarness, clock: list, seconds: float) -> float:
+    wall0, sim0 = time.monotonic(), _clock_time(clock)
+    ros.spin_for(seconds)
+    return (_clock_time(clock) - sim0) / (time.monotonic() - wall0)
+
+
+def test_real_time_factor_is_live_and_the_scenario_is_read_only(ros: RosHarness) -> None:
+    clock = ros.subscribe('/clock', Clock)
+    sim = _start_sim(ros, real_time_factor=2.0)
+    ros.wait_for_messages(clock, 1, timeout=30.0)
+    ros.spin_for(0.5)
+    # Asked 2: well above 0.5 even on a busy machine (the slower factor is the bound below).
+    assert _sim_per_wall(ros, clock, 1.5) > 0.5, sim.output()
+    (result,) = ros.set_parameters('sim_world', {'real_time_factor': 0.2})
+    assert result.successful, result.reason
+    ros.spin_for(0.3)
+    assert _sim_per_wall(ros, clock, 2.0) < 0.3, sim.output()   # the pacing never runs ahead
+
+    (result,) = ros.set_parameters('sim_world', {'scenario': 'env2'})
+    assert not result.successful and 'read-only' in result.reason.lower()
+    (result,) = ros.set_parameters('sim_world', {'ground_truth_rate': 500.0})
+    assert not result.successful and 'physics_rate' in result.reason
+
+
+def test_shortening_the_duration_ends_the_run_with_its_summary(
+        ros: RosHarness, tmp_path) -> None:
+    summary = tmp_path / 'summary.json'
+    clock = ros.subscribe('/clock', Clock)
+    sim = _start_sim(ros, real_time_factor=2.0, summary_file=str(summary))   # env1: 60 s
+    ros.wait_for_messages(clock, 1, timeout=30.0)
+    assert ros.spin_until(lambda: _clock_time(clock) >= 1.0, 30.0), sim.output()
+    (result,) = ros.set_parameters('sim_world', {'duration': 2.0})
+    assert result.successful, result.reason
+    assert sim.wait(timeout=30.0) == 0, sim.output()
+    result = json.loads(summary.read_text())
+    # Ends at 2 s simulated (or at once if the call arrived later), not after env1's 60 s.
+    assert 2.0 - 0.02 <= result['duration'] < 10.0, result
+    assert result['ball_reached'] is (result['final_ball_distance'] < REACH_DISTANCE)
+
+
+def test_sim_topics_follow_the_namespace_and_clock_stays_global(ros: RosHarness) -> None:
+    clock = ros.subscribe('/clock', Clock)
+    truth = ros.subscribe('/robot1/sim/ground_truth/odom', Odometry)
+    collision = ros.subscribe('/robot1/sim/collision', Bool)
+    sim = _start_sim(ros, ros_args=('-r', '__ns:=/robot1'))
+    for received in (clock, truth, collision):
+        ros.wait_for_messages(received, 1, timeout=30.0)
+    assert ros.node.count_publishers('/sim/ground_truth/odom') == 0, sim.output()
+    assert (truth[-1].header.frame_id, truth[-1].child_frame_id) == ('world', 'base_link')
+
+
+@pytest.mark.parametrize('text, words', [
+    ('', 'empty'),
+    ('duration: 10.0\nrobot: {start: {x: 9.0, y: 0.0}}\n', 'robot.start'),
+    ('duration: 10.0\nobstacles: [{centre: [1.0, 5.0], size: [0.2, 0.2]}]\n', 'obstacles[0]'),
+    ('duration: 10.0\nball: {path: {waypoints: [[1.0, 0.0], [1.0, -4.0]]}}\n',
+     'ball.path.waypoints[1]'),
+], ids=['empty', 'robot', 'obstacle', 'ball'])
+def test_a_bad_scenario_file_exits_1_with_one_line(ros: RosHarness, tmp_path, text: str,
+                                                   words: str) -> None:
+    path = tmp_path / 'bad_world.yaml'
+    path.write_text(text)
+    sim = _start_sim(ros, scenario=str(path))
+    assert sim.wait(timeout=30.0) == 1, sim.output()
+    lines = [line for line in sim.output().splitlines() if line.strip()]
+    assert len(lines) == 1, sim.output()
+    assert 'cannot start' in lines[0] and words in lines[0] and 'bad_world.yaml' in lines[0]
