@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -137,3 +138,68 @@ def test_same_seed_gives_an_identical_run_and_another_seed_other_noise():
     assert ticks_a == ticks_b
     assert not np.array_equal(frames_a[0], frames_c[0])
     assert not np.array_equal(np.array(ranges_a), np.array(ranges_c), equal_nan=True)
+
+
+# Default world: x -0.5..3.5 m, y -1.5..1.5 m.
+@pytest.mark.parametrize('overrides, field', [
+    ({'robot': {'start': {'x': 4.0, 'y': 0.0}}}, 'robot.start'),
+    ({'robot': {'start': {'x': 0.0, 'y': -1.6}}}, 'robot.start'),
+    ({'obstacles': [{'centre': [1.0, 0.0], 'size': [0.2, 0.2]},
+                    {'centre': [5.0, 0.0], 'size': [0.2, 0.2]}]}, 'obstacles[1]'),
+    ({'obstacles': [{'centre': [3.45, 0.0], 'size': [0.2, 0.2]}]}, 'obstacles[0]'),   # in the wall
+    ({'obstacles': [{'centre': [1.0, 0.0], 'size': [0.2, 0.2], 'speed': 0.1,
+                     'waypoints': [[1.0, 2.0]]}]}, 'obstacles[0]'),
+    ({'obstacles': [{'centre': [1.0, 0.0], 'size': [0.2, 0.2],
+                     'velocity': [0.0, 0.5]}]}, 'obstacles[0]'),          # leaves within 10 s
+    ({'ball': {'path': {'waypoints': [[1.0, 0.0], [9.0, 0.0]]}}}, 'ball.path.waypoints[1]'),
+    ({'distractors': [{'kind': 'ball', 'position': [1.0, 3.0, 0.1]}]}, 'distractors'),
+])
+def test_anything_outside_the_world_is_refused_in_one_line(overrides, field):
+    with pytest.raises(ScenarioError, match=re.escape(f'field {field}')) as caught:
+        parse_scenario({'duration': 10.0, **overrides}, 'outside.yaml')
+    message = str(caught.value)
+    assert 'outside the world x -0.5..3.5 m, y -1.5..1.5 m' in message
+    assert message.startswith('outside.yaml: ') and '\n' not in message
+
+
+def test_everything_inside_the_world_is_accepted():
+    scenario = parse_scenario({
+        'duration': 10.0, 'robot': {'start': {'x': 3.0, 'y': 1.0}},
+        'obstacles': [{'centre': [3.3, 1.3], 'size': [0.2, 0.2]}],
+        'ball': {'path': {'waypoints': [[0.0, 0.0], [3.5, -1.5]]}}}, 'inside.yaml')
+    assert scenario.robot_start[:2] == (3.0, 1.0) and len(scenario.obstacles) == 1
+
+
+@pytest.mark.parametrize('text', ['', '\n\n', '# only a comment\n', '{}\n'])
+def test_an_empty_scenario_file_is_refused(tmp_path, text):
+    path = tmp_path / 'empty.yaml'
+    path.write_text(text)
+    with pytest.raises(ScenarioError, match='empty') as caught:
+        load_scenario(path)
+    assert '\n' not in str(caught.value)
+
+
+def test_broken_yaml_and_unreadable_files_are_one_line_errors(tmp_path):
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('duration: [1, 2\nname: x\n')
+    with pytest.raises(ScenarioError, match='not valid YAML') as caught:
+        load_scenario(broken)
+    assert '\n' not in str(caught.value)
+    binary = tmp_path / 'binary.yaml'
+    binary.write_bytes(b'\xff\xfe\x00bad')
+    with pytest.raises(ScenarioError, match='binary.yaml') as caught:
+        load_scenario(binary)
+    assert '\n' not in str(caught.value)
+    with pytest.raises(ScenarioError, match='does not exist'):
+        load_scenario(tmp_path / 'missing.yaml')
+
+
+def test_the_public_api_is_the_same_from_the_package_and_the_scenario_module():
+    import follower_core.sim as package
+    import follower_core.sim.scenario as module
+    for name in ('load_scenario', 'list_scenarios', 'random_scenario', 'parse_scenario',
+                 'ScenarioError', 'Scenario', 'Obstacle', 'BallSpec', 'BallPath', 'Distractor'):
+        assert getattr(package, name) is getattr(module, name)
+    for name in ('free_corridor', 'ball_in_view_at_start', 'ball_path_clearance',
+                 'robot_start_clearance', 'outside_world', 'COLOURS', 'SCENARIO_DIR'):
+        assert hasattr(module, name)
