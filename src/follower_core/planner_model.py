@@ -18,8 +18,9 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -38,10 +39,34 @@ FEATURE_NAMES: tuple[str, ...] = tuple(name for name, _, _ in FEATURES)
 NETWORK_NAMES: tuple[str, ...] = ('v', 'omega')
 OUTPUT_UNITS: dict[str, str] = {'v': 'm/s', 'omega': 'rad/s'}
 ACTIVATIONS: tuple[str, ...] = ('relu', 'linear')
+_T = TypeVar('_T')
 
 
 class ModelFormatError(ValueError):
-    """A planner model file is unreadable or inconsistent; the message names the problem."""
+    """A planner model file is unreadable or inconsistent; the message names the problem.
+
+    The message is always one line (a command prints it as is and exits 1).
+    """
+
+    def __init__(self, message: object) -> None:
+        super().__init__(' '.join(str(message).split()))
+
+
+# What a validator can raise on a document of unexpected shape beyond its own checks (e.g. an
+# integer too large for a float, a list where a number belongs): reported as ModelFormatError.
+_MALFORMED = (TypeError, ValueError, OverflowError, KeyError, IndexError, AttributeError,
+              RecursionError, MemoryError)
+
+
+def parse_guarded(parse: Callable[[Any, str], _T], data: Any, source: str) -> _T:
+    """``parse(data, source)``, with any failure on a malformed document a ModelFormatError."""
+    try:
+        return parse(data, source)
+    except ModelFormatError:
+        raise
+    except _MALFORMED as error:
+        raise ModelFormatError(f'{source}: malformed model file '
+                               f'({type(error).__name__}: {error})') from None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -148,7 +173,7 @@ class PlannerModel:
     @classmethod
     def from_dict(cls, data: Any, source: str = '<dict>') -> PlannerModel:
         """Build a model from a parsed JSON document; raise ModelFormatError on any problem."""
-        mean, scale, networks, training = _parse(data, source)
+        mean, scale, networks, training = parse_guarded(_parse, data, source)
         return cls(mean, scale, networks['v'], networks['omega'], training)
 
     @classmethod
@@ -223,11 +248,14 @@ def read_model_document(path: str | Path) -> Any:
     try:
         text = path.read_text(encoding='utf-8')
     except (OSError, UnicodeDecodeError) as error:
-        raise ModelFormatError(f'{path}: cannot read the model file: {error}') from error
+        raise ModelFormatError(f'{path}: cannot read the model file: {error}') from None
     try:
         return json.loads(text)
-    except json.JSONDecodeError as error:
-        raise ModelFormatError(f'{path}: not valid JSON: {error}') from error
+    except RecursionError:
+        # json's C decoder recurses per nesting level: 100000 levels exhaust the stack.
+        raise ModelFormatError(f'{path}: not a model file: JSON nested too deeply') from None
+    except ValueError as error:     # JSONDecodeError, or an integer of more than 4300 digits
+        raise ModelFormatError(f'{path}: not valid JSON: {error}') from None
 
 
 def parse_output(doc: dict, where: str, name: str) -> tuple[str, str, float, float]:

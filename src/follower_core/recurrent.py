@@ -28,8 +28,8 @@ import numpy as np
 # The MLP module's validators are reused so both kinds of file fail with the same messages.
 from follower_core.planner_model import (FEATURE_NAMES, FEATURES, NETWORK_NAMES,
                                          ModelFormatError, _finite_array, _require,
-                                         header_document, parse_header, parse_output,
-                                         read_model_document, save_document)
+                                         header_document, parse_guarded, parse_header,
+                                         parse_output, read_model_document, save_document)
 
 KIND_LSTM = 'lstm'
 GATES = ('i', 'f', 'g', 'o')          # torch's gate order in weight_ih / weight_hh rows
@@ -148,7 +148,7 @@ class LSTMPlannerModel:
     @classmethod
     def from_dict(cls, data: Any, source: str = '<dict>') -> LSTMPlannerModel:
         """Build a model from a parsed JSON document; ModelFormatError on any problem."""
-        mean, scale, networks, time_step, training = _parse(data, source)
+        mean, scale, networks, time_step, training = parse_guarded(_parse, data, source)
         return cls(mean, scale, networks['v'], networks['omega'], time_step, training)
 
     @classmethod

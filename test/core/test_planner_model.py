@@ -157,3 +157,69 @@ def test_truncated_or_missing_file_raises_model_format_error(model, tmp_path):
         PlannerModel.load(path)
     with pytest.raises(ModelFormatError, match='cannot read'):
         PlannerModel.load(tmp_path / 'absent.json')
+
+
+def _bad_files(model, folder):
+    """Every kind of bad model file a user can hand the planner: name -> (path, message)."""
+    good = model.to_dict()
+    files = {}
+
+    def write(name, text, message):
+        path = folder / f'{name}.json'
+        path.write_text(text)
+        files[name] = (path, message)
+
+    files['missing'] = (folder / 'absent.json', 'cannot read the model file')
+    write('not_json', 'this is not json {', 'not valid JSON')
+    write('empty', '', 'not valid JSON')
+    write('nested', '[' * 100000 + ']' * 100000, 'nested too deeply')
+    write('nested_object', '{"a":' * 100000 + '1' + '}' * 100000, 'nested too deeply')
+    write('huge_integer', json.dumps(dict(good, version=1)).replace(
+        '"version": 1', '"version": 1' + '0' * 5000), 'not valid JSON')
+    write('list_document', '[1, 2, 3]', ('must hold a JSON object', "missing key 'kind'"))
+    write('wrong_kind', json.dumps(dict(good, kind='transformer')), "'transformer'")
+    write('no_kind', json.dumps({k: v for k, v in good.items() if k != 'kind'}),
+          "missing key 'kind'")
+    write('wrong_shapes', json.dumps(corrupt(good, 'wrong layer shape')), 'has shape (5, 6)')
+    write('nan_weights', json.dumps(corrupt(good, 'nan weight'), allow_nan=True),
+          'non-finite')
+    ragged = copy.deepcopy(good)
+    ragged['networks']['v']['layers'][0]['weight'][0] = [1.0, [2.0]]
+    write('ragged_weights', json.dumps(ragged), 'networks.v.layers[0].weight')
+    overflow = copy.deepcopy(good)
+    overflow['networks']['v']['clip']['max'] = 10 ** 400
+    write('overflowing_clip', json.dumps(overflow), 'malformed model file')
+    binary = folder / 'binary.json'
+    binary.write_bytes(b'\xff\xfe\x00\x01')
+    files['binary'] = (binary, 'cannot read the model file')
+    return files
+
+
+@pytest.mark.parametrize('name', [
+    'missing', 'not_json', 'empty', 'nested', 'nested_object', 'huge_integer', 'list_document',
+    'wrong_kind', 'no_kind', 'wrong_shapes', 'nan_weights', 'ragged_weights',
+    'overflowing_clip', 'binary'])
+def test_every_bad_model_file_is_one_model_format_error_line(model, tmp_path, name):
+    from follower_core.planners import load_planner
+    from follower_core.recurrent import LSTMPlannerModel
+    path, message = _bad_files(model, tmp_path)[name]
+    loaders = [load_planner, PlannerModel.load]
+    if name not in ('wrong_kind', 'no_kind', 'wrong_shapes', 'nan_weights', 'ragged_weights',
+                    'overflowing_clip'):
+        loaders.append(LSTMPlannerModel.load)      # the LSTM reader fails the same way
+    for load in loaders:
+        with pytest.raises(ModelFormatError) as error:
+            load(path)
+        text = str(error.value)
+        assert '\n' not in text and len(text) < 600, text
+        assert str(path) in text
+        assert any(part in text for part in
+                   ((message,) if isinstance(message, str) else message)), (load, text)
+
+
+def test_an_lstm_reader_given_an_mlp_file_and_bad_lstm_files_are_format_errors(model, tmp_path):
+    from follower_core.recurrent import LSTMPlannerModel
+    path = tmp_path / 'mlp.json'
+    model.save(path)
+    with pytest.raises(ModelFormatError, match="model kind is 'mlp', expected 'lstm'"):
+        LSTMPlannerModel.load(path)
