@@ -142,10 +142,17 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     from follower_core.learning import train_planner
-    from follower_core.planner_model import PlannerModel
+    from follower_core.planner_model import ModelFormatError, PlannerModel
     from follower_core.recurrent_training import (episode_losses, read_episodes,
                                                   split_episodes, synthetic_episodes,
                                                   train_lstm_planner)
+    shipped = None
+    if args.baseline.exists():          # read first: a bad file fails before any training
+        try:
+            shipped = PlannerModel.load(args.baseline)
+        except ModelFormatError as error:
+            print(f'train_lstm: bad --baseline model: {error}', file=sys.stderr)
+            return 1
     if args.data is not None:
         episodes, dataset = read_episodes(args.data), f'demonstration CSV {args.data.name}'
     elif args.closed_loop_episodes is not None:
@@ -179,8 +186,7 @@ def main(argv: list[str] | None = None) -> int:
         'mlp trained on the same training episodes': episode_losses(
             [mlp.predict_batch(e.X) for e in val_eps], val_eps),
     }
-    if args.baseline.exists():
-        shipped = PlannerModel.load(args.baseline)
+    if shipped is not None:
         losses[f'mlp shipped ({args.baseline.name})'] = episode_losses(
             [shipped.predict_batch(e.X) for e in val_eps], val_eps)
     args.out.parent.mkdir(parents=True, exist_ok=True)

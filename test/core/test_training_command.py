@@ -1,18 +1,13 @@
 """generate_dataset and train_planner commands: files, reports, determinism, bad input."""
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / 'follower_planner'))
-
-from follower_core.datasets import load_dataset  # noqa: E402
-from follower_core.planner_model import PlannerModel  # noqa: E402
-from follower_core.recording import read_metadata  # noqa: E402
-from follower_planner import generate_dataset, train_planner  # noqa: E402
+from follower_core.datasets import load_dataset
+from follower_core.planner_model import PlannerModel
+from follower_core.recording import read_metadata
+from follower_planner import generate_dataset, train_lstm, train_planner
 
 SMALL = ['--rows', '40', '--dagger-rounds', '1', '--dagger-rows', '10', '--seed', '3',
          '--no-progress']
@@ -66,3 +61,19 @@ def test_unreadable_demonstrations_are_a_clear_error(tmp_path, capsys):
                                '--no-progress']) == 1
     assert 'header must be' in capsys.readouterr().err
     assert not (tmp_path / 'm.json').exists()
+
+
+@pytest.mark.parametrize('text, message', [
+    ('[' * 100000 + ']' * 100000, 'nested too deeply'),
+    ('{"format": ', 'not valid JSON'),
+])
+def test_train_lstm_with_a_bad_baseline_model_is_one_line_and_exit_1(tmp_path, capsys, text,
+                                                                     message):
+    bad = tmp_path / 'bad_baseline.json'
+    bad.write_text(text)
+    out = tmp_path / 'lstm.json'
+    assert train_lstm.main(['--synthetic-episodes', '4', '--steps', '8', '--epochs', '1',
+                            '--baseline', str(bad), '--out', str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err and str(bad) in err
+    assert not out.exists()                      # failed before training anything
