@@ -7,11 +7,13 @@
   <maintainer email="follower@example.com">follower developers</maintainer>
   <license>MIT</license>
 
+  <!-- the launchers start these packages' executables (no Python import of them) -->
   <exec_depend>follower_perception</exec_depend>
   <exec_depend>follower_planner</exec_depend>
   <exec_depend>follower_control</exec_depend>
   <exec_depend>follower_drivers</exec_depend>
-  <exec_depend>follower_core</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

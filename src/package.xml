@@ -7,13 +7,16 @@
   <maintainer email="follower@example.com">follower developers</maintainer>
   <license>MIT</license>
 
+  <!-- rosdep keys, not pip names: setup.py's install_requires says opencv-python-headless
+       and pyyaml (PyPI), which rosdep/apt know as python3-opencv and python3-yaml. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- training and plots only; the run-time graph does not import them -->
+  <!-- training, reports and plots (follower_core.learning, training_report, ...) -->
   <exec_depend>python3-torch</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
+
   <test_depend>python3-pytest</test_depend>
 
   <export>
