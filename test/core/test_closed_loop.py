@@ -74,6 +74,10 @@ def test_same_seed_same_episode():
 SEEDS = (None, 1, 2, 3)   # world seeds (None: the scenario's): noise, slip, missed echoes
 
 
+# The retraining recipe is checked at reduced scale in test_training_command.py; the full
+# reproduction of the shipped model is bench/bench_retraining.py (docs/learning.md).
+
+
 def check_follows_and_rests(model, name, seed=None):
     result = evaluate(run_episode(name, model_policy(model), seed=seed))
     assert result['collisions'] == 0, result
@@ -94,20 +98,3 @@ def test_shipped_model_follows_the_ball_and_rests_without_touching_anything(
         shipped_model, name, seed):
     """Not only on the scenario's own seed: other noise draws must not flip the outcome."""
     check_follows_and_rests(shipped_model, name, seed)
-
-
-@pytest.mark.slow
-def test_retraining_from_scratch_with_the_documented_command_gives_a_model_that_passes(
-        tmp_path):
-    """docs/learning.md's recipe, same seed, in a scratch folder (about 15-20 min on 2 cores)."""
-    from follower_planner.train_planner import main as train_main
-    out = tmp_path / 'model.json'
-    status = train_main(['--from-scratch', '--seed', '0', '--out', str(out),
-                         '--dataset-out', str(tmp_path / 'data.csv'), '--no-progress',
-                         '--no-plots', '--no-evaluate'])
-    assert status == 0
-    model = PlannerModel.load(out)
-    losses = model.training['final_losses']
-    assert losses['v']['val'] < 0.10 and losses['omega']['val'] < 0.0055   # section 5.4
-    for name in MUST_PASS:
-        check_follows_and_rests(model, name)

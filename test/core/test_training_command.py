@@ -77,3 +77,33 @@ def test_train_lstm_with_a_bad_baseline_model_is_one_line_and_exit_1(tmp_path, c
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err and str(bad) in err
     assert not out.exists()                      # failed before training anything
+
+
+# docs/learning.md's recipe (train_planner --from-scratch: demonstrations, DAgger, training) at
+# a reduced scale: 600 demonstrator rows and one DAgger round of 300 instead of 5000 and 4 x
+# 2000, at most 100 epochs instead of 300 (about 70 s of CPU instead of 16 min). The same
+# properties as the full run (bench/bench_retraining.py): the losses fall and end below
+# section 5.4's thresholds, the model file loads, and the network follows the ball in closed
+# loop (env1 and env2, with obstacles) and rests at it without touching anything.
+REDUCED = ['--from-scratch', '--seed', '0', '--rows', '600', '--dagger-rounds', '1',
+           '--dagger-rows', '300', '--epochs', '100', '--no-progress', '--no-plots',
+           '--no-evaluate']
+
+
+def test_the_retraining_recipe_at_reduced_scale_learns_a_model_that_follows_the_ball(tmp_path):
+    from follower_core.closed_loop import evaluate, model_policy, run_episode
+    out = tmp_path / 'model.json'
+    assert train_planner.main(REDUCED + ['--out', str(out),
+                                         '--dataset-out', str(tmp_path / 'data.csv')]) == 0
+    meta = read_metadata(tmp_path / 'data.csv')
+    assert {episode['driver'] for episode in meta['episodes']} == {'demonstrator', 'dagger'}
+    model = PlannerModel.load(out)
+    assert model.training['rows'] >= 900
+    for name, threshold in (('v', 0.10), ('omega', 0.0055)):        # section 5.4
+        history = model.training['history'][name]['val']
+        assert min(history) < 0.5 * history[0], (name, history[:3], min(history))
+        assert model.training['final_losses'][name]['val'] < threshold
+    for scenario in ('env1', 'env2'):
+        result = evaluate(run_episode(scenario, model_policy(model)))
+        assert result['collisions'] == 0, result
+        assert result['at_rest'] and result['seen_fraction'] > 0.2, result
