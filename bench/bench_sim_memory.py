@@ -11,7 +11,9 @@ MB per simulated minute over minutes 1..end. ``--label before`` runs the old nod
 
     source scripts/env.sh
     python bench/bench_sim_memory.py                       # the built sim_world
-    python bench/bench_sim_memory.py --command 'python old_sim_world_node.py' --label before
+    git show 57be966:follower_drivers/follower_drivers/sim_world_node.py > /tmp/old_sim_world.py
+    python bench/bench_sim_memory.py --command 'python /tmp/old_sim_world.py' --label before \
+        --real-time-factor 50 --note 'sim_world_node.py of 57be966'
 
 Run it in its own ROS domain (``ROS_DOMAIN_ID``; default: a random one in 101..200).
 """
@@ -61,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--command', default='',
                         help='run this instead of install/follower_drivers/lib/.../sim_world')
     parser.add_argument('--label', default='after', help='key of this run in the JSON')
+    parser.add_argument('--note', default='', help='what --command runs (kept in the JSON)')
     parser.add_argument('--out', type=Path, default=RESULTS / 'sim_memory.json')
     args = parser.parse_args(argv)
 
@@ -122,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
     slope = float(np.polyfit(sim_time[late] / 60.0, rss[late], 1)[0])
     first = float(rss[late][0])
     result = {
-        'command': ' '.join(command), 'scenario': args.scenario, 'exit_status': status,
+        'command': ' '.join(command), 'note': args.note, 'scenario': args.scenario,
+        'exit_status': status,
         'simulated_s': float(data[:, 1].max()), 'wall_s': round(wall, 1),
         'achieved_real_time_factor': round(float(data[:, 1].max()) / wall, 2),
         'rss_mb_after_warm_up': round(first, 1),
