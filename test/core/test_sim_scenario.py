@@ -149,8 +149,6 @@ def test_same_seed_gives_an_identical_run_and_another_seed_other_noise():
     ({'obstacles': [{'centre': [3.45, 0.0], 'size': [0.2, 0.2]}]}, 'obstacles[0]'),   # in the wall
     ({'obstacles': [{'centre': [1.0, 0.0], 'size': [0.2, 0.2], 'speed': 0.1,
                      'waypoints': [[1.0, 2.0]]}]}, 'obstacles[0]'),
-    ({'obstacles': [{'centre': [1.0, 0.0], 'size': [0.2, 0.2],
-                     'velocity': [0.0, 0.5]}]}, 'obstacles[0]'),          # leaves within 10 s
     ({'ball': {'path': {'waypoints': [[1.0, 0.0], [9.0, 0.0]]}}}, 'ball.path.waypoints[1]'),
     ({'distractors': [{'kind': 'ball', 'position': [1.0, 3.0, 0.1]}]}, 'distractors'),
 ])

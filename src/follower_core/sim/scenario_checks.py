@@ -110,9 +110,9 @@ def outside_world(scenario: Scenario) -> str | None:
     """What lies outside the world's x/y bounds ('field: reason', one line), or None.
 
     The robot's start and every ball waypoint must lie inside; an obstacle's rectangle must lie
-    inside at every place it can be (its start, each waypoint, and for a constant velocity its
-    place at the end of the run), so it never stands in or beyond a wall; a distractor's centre
-    must lie inside.
+    inside where it starts and at each of its waypoints, so it never stands in or beyond a wall
+    (one moving at a constant ``velocity`` may leave the world later, like a person walking
+    out of the room); a distractor's centre must lie inside.
     """
     arena = scenario.arena
     tolerance = 1e-9
@@ -135,10 +135,7 @@ def outside_world(scenario: Scenario) -> str | None:
                 return (f'ball.path.waypoints[{i}]: ({point[0]:g}, {point[1]:g}) is '
                         f'outside {bounds}')
     for i, obstacle in enumerate(scenario.obstacles):
-        places = [obstacle.centre, *obstacle.waypoints]
-        if obstacle.velocity != (0.0, 0.0):
-            places.append(obstacle.centre_at(scenario.duration))
-        for place in places:
+        for place in (obstacle.centre, *obstacle.waypoints):
             corners = rect_corners(place[0], place[1], obstacle.size[0], obstacle.size[1],
                                    obstacle.yaw)
             if outside(corners):
