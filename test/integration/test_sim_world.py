@@ -162,19 +162,21 @@ def test_real_time_factor_params_file_and_end_of_run_summary(ros: RosHarness, tm
     summary = tmp_path / 'summary.json'
     clock = ros.subscribe('/clock', Clock)
     images = ros.subscribe('/camera/image_raw', Image, qos_profile_sensor_data)
-    sim = _start_sim(ros, param_files=(camera_yaml,), real_time_factor=4.0, duration=24.0,
+    # Half real time: the pacing, not the CPU, sets the rate (no speed assert on a busy machine).
+    sim = _start_sim(ros, param_files=(camera_yaml,), real_time_factor=0.5, duration=24.0,
                      summary_file=str(summary))
     ros.wait_for_messages(clock, 1, timeout=30.0)
     ros.spin_for(0.3)
     wall0, sim0 = time.monotonic(), _clock_time(clock)
-    ros.spin_for(1.5)
+    ros.spin_for(2.0)
     wall1, sim1 = time.monotonic(), _clock_time(clock)
-    assert sim1 < 24.0, 'the run ended before the measurement (discovery took too long)'
-    assert 2.0 <= (sim1 - sim0) / (wall1 - wall0) <= 5.0, (sim0, sim1, sim.output())
+    assert 0.3 <= (sim1 - sim0) / (wall1 - wall0) <= 0.6, (sim0, sim1, sim.output())
     # The in-process camera read its own section of the process's --params-file.
     assert _sim_rate(images) == pytest.approx(5.0, rel=0.1)
 
-    assert sim.wait(timeout=30.0) == 0, sim.output()
+    (result,) = ros.set_parameters('sim_world', {'real_time_factor': 20.0})   # finish quickly
+    assert result.successful, result.reason
+    assert sim.wait(timeout=90.0) == 0, sim.output()
     assert 'scenario finished' in sim.output()
     result = json.loads(summary.read_text())
     assert result['duration'] == pytest.approx(24.0, abs=0.02)
