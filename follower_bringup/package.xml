@@ -12,7 +12,6 @@
   <exec_depend>follower_planner</exec_depend>
   <exec_depend>follower_control</exec_depend>
   <exec_depend>follower_drivers</exec_depend>
-  <exec_depend>follower_core</exec_depend>
   <exec_depend>follower_ros</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

@@ -9,12 +9,15 @@
 
   <exec_depend>follower_core</exec_depend>
   <exec_depend>follower_ros</exec_depend>
-  <!-- backend gpio needs libgpiod's v2 Python bindings: pip gpiod==2.5.0 (requirements.txt;
-       docs/hardware.md); imported only when that backend starts -->
+  <!-- backend gpio needs libgpiod's v2 Python bindings: apt python3-libgpiod, pip
+       gpiod==2.5.0 (requirements.txt; docs/hardware.md); imported only when that backend
+       starts -->
+  <exec_depend>python3-libgpiod</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>

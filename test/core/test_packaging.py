@@ -42,11 +42,14 @@ THIRD_PARTY: dict[str, tuple[str, str]] = {
     'torch': ('python3-torch', 'torch'),
     'matplotlib': ('python3-matplotlib', 'matplotlib'),
     'tqdm': ('python3-tqdm', 'tqdm'),
+    # libgpiod's v2 bindings: Debian/Ubuntu python3-libgpiod (Ubuntu 24.04: libgpiod 2.1),
+    # pip gpiod 2.x (requirements.txt).
+    'gpiod': ('python3-libgpiod', 'gpiod'),
 }
 # ROS 2 packages imported under their own name (their rosdep key is the package name).
 ROS_PACKAGES = frozenset({
     'rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs',
-    'geometry_msgs', 'sensor_msgs', 'nav_msgs', 'rosgraph_msgs', 'std_srvs'})
+    'geometry_msgs', 'sensor_msgs', 'nav_msgs', 'rosgraph_msgs', 'std_srvs', 'diagnostic_msgs'})
 
 # Run-time dependencies that no Python file imports, with the reason.
 RUNTIME_ONLY: dict[str, dict[str, str]] = {
