@@ -26,6 +26,14 @@ DRIVER_NODES = [
 ALL_NODES = {exe: (pkg, exe, cfg) for pkg, exe, cfg in PROCESSING_NODES + DRIVER_NODES}
 ALL_NODES['sim_world'] = ('follower_drivers', 'sim_world', 'sim_world.yaml')
 
+# The graph's topics (relative names, so they follow --namespace) that --bag records and
+# --foxglove serves. Not /ball/debug_image or /sim/topdown: they are computed only while
+# someone subscribes (the Foxglove bridge asks for the debug image only while a client views it).
+GRAPH_TOPICS = ['camera/image_raw', 'ball/detection', 'ball/close', 'range/left', 'range/right',
+                'wheel/encoders', 'odom', 'cmd_vel', 'cmd_vel_controlled', 'wheel/command']
+SIM_TOPICS = GRAPH_TOPICS + ['/clock', 'sim/ground_truth/odom', 'sim/ground_truth/ball',
+                             'sim/collision', 'sim/min_clearance']
+
 
 def robot_yaml() -> Path:
     return config_file('follower_bringup', 'robot.yaml')
@@ -44,14 +52,19 @@ def node_spec(executable: str, *, sim_time: bool, params: dict[str, Any] | None 
 
 
 def sim_graph(scenario: str, *, real_time_factor: float = 1.0, seed: int = -1,
-              model_path: str = '', summary_file: str = '', video_file: str = '',
+              duration: float = -1.0, model_path: str = '', summary_file: str = '',
+              video_file: str = '',
               planner_params: dict[str, Any] | None = None) -> list[NodeSpec]:
-    """The full graph on the simulated world: sim_world (with the mock drivers) + processing."""
+    """The full graph on the simulated world: sim_world (with the mock drivers) + processing.
+
+    ``duration`` in simulated s; -1 keeps the scenario's own.
+    """
     drivers_config = package_share('follower_drivers') / 'config'
     mock_driver_files = [drivers_config / cfg for _, _, cfg in DRIVER_NODES
                          if (drivers_config / cfg).is_file()]
     world_params: dict[str, Any] = {'scenario': scenario, 'real_time_factor': real_time_factor,
-                                    'seed': seed, 'exit_at_end': True}
+                                    'seed': seed, 'duration': float(duration),
+                                    'exit_at_end': True}
     if summary_file:
         world_params['summary_file'] = summary_file
     if video_file:

@@ -7,8 +7,10 @@ presses Ctrl-C or when one of them dies. No process outlives the launcher: child
 own session (so a terminal's Ctrl-C reaches them only through the launcher, in order) and ask
 the kernel to send them SIGTERM if the launcher itself is killed (PR_SET_PDEATHSIG).
 
-Exit status: 0 when a node marked ``ends_launch`` finished with status 0 (a simulated scenario
-ran to its end), 130 after Ctrl-C / SIGTERM, 1 when a node died or could not be started.
+Exit status: 0 when the run ended as asked (Ctrl-C / SIGTERM, or a node marked ``ends_launch``
+finished with status 0, e.g. a simulated scenario ran to its end) and every node then exited
+cleanly (status 0); 1, with the node named, when a node died, could not be started or did not
+exit cleanly when stopped.
 """
 from __future__ import annotations
 
@@ -28,7 +30,6 @@ import yaml
 
 EXIT_OK = 0
 EXIT_NODE_FAILED = 1
-EXIT_INTERRUPTED = 130
 
 _PR_SET_PDEATHSIG = 1
 
@@ -42,8 +43,10 @@ class NodeSpec:
     name: str = ''   # node name (the executable's own by default) and label of its log lines
     param_files: list[Path] = dataclasses.field(default_factory=list)
     params: dict[str, Any] = dataclasses.field(default_factory=dict)
-    extra_args: list[str] = dataclasses.field(default_factory=list)
+    extra_args: list[str] = dataclasses.field(default_factory=list)   # after --ros-args
+    args: list[str] = dataclasses.field(default_factory=list)   # before --ros-args
     ends_launch: bool = False   # its clean exit ends the whole launch (e.g. sim_world at the end)
+    namespace: str = ''   # '' or 'robot1' (no leading slash): every node of it under /robot1
 
     def __post_init__(self) -> None:
         if not self.name:
@@ -77,23 +80,44 @@ class LaunchError(RuntimeError):
     """A launch could not be set up (missing package, executable or file)."""
 
 
+def namespaced_param_file(path: Path, namespace: str, out_dir: Path) -> Path:
+    """A copy of a parameter file whose node keys are moved under /<namespace>.
+
+    rcl matches a key such as ``planner`` against the fully qualified name ``/planner`` only, so
+    under a namespace the package files would silently not apply; wildcard keys ('/**') and
+    keys that are already absolute stay as they are.
+    """
+    document = yaml.safe_load(path.read_text(encoding='utf-8')) or {}
+    moved = {(key if str(key).startswith('/') else f'/{namespace}/{key}'): value
+             for key, value in document.items()}
+    copy = out_dir / f'{namespace.replace("/", "_")}_{path.parent.parent.name}_{path.name}'
+    copy.write_text(yaml.safe_dump(moved, sort_keys=False), encoding='utf-8')
+    return copy
+
+
 def command_line(spec: NodeSpec, override_dir: Path) -> list[str]:
-    """The argv that starts a node: lib/<package>/<executable> --ros-args ...
+    """The argv that starts a node: lib/<package>/<executable> [args] --ros-args ...
 
     Overrides go into a node-keyed parameter file given last: a value in a node-keyed file
     beats a command-line ``-p`` in rcl, whatever their order, so ``-p`` could not override the
-    package's own YAML.
+    package's own YAML. A namespace is a ``__ns`` remap, which applies to every node of the
+    process (sim_world hosts several).
     """
     executable = package_prefix(spec.package) / 'lib' / spec.package / spec.executable
     if not os.access(executable, os.X_OK):
         raise LaunchError(f'executable {executable} not found (is {spec.package} built?)')
     # No __node remap: in a process that hosts several nodes (sim_world) it would rename all.
-    argv = [str(executable), '--ros-args']
+    argv = [str(executable), *spec.args, '--ros-args']
+    if spec.namespace:
+        argv += ['-r', f'__ns:=/{spec.namespace}']
     for path in spec.param_files:
+        if spec.namespace:
+            path = namespaced_param_file(Path(path), spec.namespace, override_dir)
         argv += ['--params-file', str(path)]
     if spec.params:
+        key = f'/{spec.namespace}/{spec.name}' if spec.namespace else spec.name
         override = override_dir / f'{spec.name}_overrides.yaml'
-        override.write_text(yaml.safe_dump({spec.name: {'ros__parameters': dict(spec.params)}}),
+        override.write_text(yaml.safe_dump({key: {'ros__parameters': dict(spec.params)}}),
                             encoding='utf-8')
         argv += ['--params-file', str(override)]
     return argv + spec.extra_args
@@ -193,14 +217,16 @@ class Launcher:
                 self.say(f'cannot start: {error}')
                 self.stop_all()
                 return EXIT_NODE_FAILED
-            status = self._wait()
+            failed = self._wait()
+            running = [name for name, p in self.processes.items() if p.poll() is None]
             self.stop_all()
-            return status
+            return self._final_status(failed, running)
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
 
-    def _wait(self) -> int:
+    def _wait(self) -> str:
+        """Wait for the end of the run; return the name of a node that died, or ''."""
         ends_launch = {spec.name for spec in self.specs if spec.ends_launch}
         while not self._stop_requested.wait(0.1):
             for name, process in self.processes.items():
@@ -209,8 +235,19 @@ class Launcher:
                     continue
                 if name in ends_launch and code == 0:
                     self.say(f'{name} finished; stopping the other nodes')
-                    return EXIT_OK
+                    return ''
                 self.say(f'{name} exited with status {code}; stopping the other nodes')
-                return EXIT_NODE_FAILED
+                return name
         self.say('interrupted; stopping all nodes')
-        return EXIT_INTERRUPTED
+        return ''
+
+    def _final_status(self, failed: str, stopped: list[str]) -> int:
+        """0 when no node died and every node we stopped exited with status 0."""
+        unclean = [f'{name} (status {self.processes[name].returncode})' for name in stopped
+                   if self.processes[name].returncode != 0]
+        if unclean:
+            self.say(f'not stopped cleanly: {", ".join(unclean)}')
+        if failed or unclean:
+            return EXIT_NODE_FAILED
+        self.say('every node exited cleanly')
+        return EXIT_OK

@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from follower_bringup.graphs import robot_graph
+from follower_bringup.graphs import GRAPH_TOPICS, robot_graph
+from follower_bringup.launch_options import (add_launch_options, apply_launch_options,
+                                             parse_launch_args)
 from follower_bringup.process_launcher import LaunchError, Launcher
 
 
@@ -20,10 +22,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--camera-device', default='', help='V4L2 device, e.g. /dev/video0')
     parser.add_argument('--video', default='', help='replay a video file instead of a camera')
     parser.add_argument('--model', default='', help='planner model file (default: shipped)')
-    args, _ = parser.parse_known_args(sys.argv[1:] if argv is None else argv)
+    add_launch_options(parser)
+    args = parse_launch_args(parser, sys.argv[1:] if argv is None else argv)
     try:
         specs = robot_graph(camera_device=args.camera_device, video_file=args.video,
                             model_path=args.model)
+        specs = apply_launch_options(specs, args, topics=GRAPH_TOPICS, sim_time=False)
     except (LaunchError, KeyError) as error:
         print(f'robot: {error}', file=sys.stderr)
         return 1

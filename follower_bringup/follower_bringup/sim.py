@@ -15,7 +15,9 @@ import sys
 import time
 from pathlib import Path
 
-from follower_bringup.graphs import sim_graph
+from follower_bringup.graphs import SIM_TOPICS, sim_graph
+from follower_bringup.launch_options import (add_launch_options, apply_launch_options,
+                                             parse_launch_args)
 from follower_bringup.process_launcher import EXIT_OK, LaunchError, Launcher
 
 
@@ -27,14 +29,19 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--real-time-factor', type=float, default=1.0,
                         help='simulated seconds per wall second (default 1.0)')
     parser.add_argument('--seed', type=int, default=-1, help='-1: the scenario\'s own seed')
+    parser.add_argument('--duration', type=float, default=-1.0, metavar='SECONDS',
+                        help='simulated seconds to run (default -1: the scenario\'s duration)')
     parser.add_argument('--model', default='', help='planner model file (default: shipped)')
     parser.add_argument('--output', default='',
                         help='folder for summary.json and topdown.avi '
                              '(default: runs/<scenario>-<time>)')
     parser.add_argument('--no-video', action='store_true', help='do not record the top-down video')
-    args, _ros_args = parser.parse_known_args(argv)
-    if args.real_time_factor <= 0:
+    add_launch_options(parser)
+    args = parse_launch_args(parser, argv)
+    if not args.real_time_factor > 0:
         parser.error('--real-time-factor must be positive')
+    if args.duration != -1.0 and not args.duration > 0:
+        parser.error('--duration must be positive (or -1 for the scenario\'s own)')
     return args
 
 
@@ -60,8 +67,10 @@ def main(argv: list[str] | None = None) -> int:
     summary_file = output / 'summary.json'
     try:
         specs = sim_graph(args.scenario, real_time_factor=args.real_time_factor, seed=args.seed,
-                          model_path=args.model, summary_file=str(summary_file),
+                          duration=args.duration, model_path=args.model,
+                          summary_file=str(summary_file),
                           video_file='' if args.no_video else str(output / 'topdown.avi'))
+        specs = apply_launch_options(specs, args, topics=SIM_TOPICS, sim_time=True)
     except (LaunchError, KeyError) as error:
         print(f'sim: {error}', file=sys.stderr)
         return 1
@@ -71,6 +80,8 @@ def main(argv: list[str] | None = None) -> int:
         summary = json.loads(summary_file.read_text(encoding='utf-8'))
         print(format_summary(summary))
         print(f'  report: {output}')
+        if args.bag:
+            print(f'  bag: {Path(args.bag).resolve()}')
     elif status == EXIT_OK:
         print(f'sim: the run ended but wrote no summary to {summary_file}', file=sys.stderr)
         return 1
