@@ -25,16 +25,32 @@ class CliError(Exception):
     """An error to report as 'message' on stderr with exit status 1 (no traceback)."""
 
 
-def add_spin_time(parser: argparse.ArgumentParser) -> None:
+def positive_float(text: str) -> float:
+    """argparse type of the real CLI's positive float options."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a valid float") from None
+    if not value > 0.0:
+        raise argparse.ArgumentTypeError(f"'{text}' must be a positive float")
+    return value
+
+
+def add_strategy_arguments(parser: argparse.ArgumentParser) -> None:
+    """--no-daemon, --spin-time and -s/--use-sim-time, as every graph verb of ros2cli has.
+
+    There is no daemon here, so --no-daemon changes nothing; it is accepted because scripts
+    written for the real CLI pass it.
+    """
+    parser.add_argument('--no-daemon', action='store_true',
+                        help='Do not spawn nor use an already running daemon (ros2lite never '
+                             'uses one)')
     parser.add_argument(
-        '--spin-time', type=float, default=DEFAULT_SPIN_TIME, metavar='SECONDS',
-        help='How long to wait for discovery of the requested node/topic, in seconds '
+        '--spin-time', type=positive_float, default=DEFAULT_SPIN_TIME, metavar='SPIN_TIME',
+        help='Spin time in seconds to wait for discovery of the requested node/topic '
              f'(default: {DEFAULT_SPIN_TIME})')
-
-
-def add_use_sim_time(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--use-sim-time', action='store_true',
-                        help='Use the /clock topic for time (for stamps and rates)')
+    parser.add_argument('-s', '--use-sim-time', action='store_true',
+                        help='Enable ROS simulation time')
 
 
 def full_node_name(name: str) -> str:

@@ -75,11 +75,13 @@ def _plain(value: Any, truncate_length: int | None, no_arr: bool, no_str: bool) 
     if _is_message(value):
         return message_to_dict(value, truncate_length=truncate_length, no_arr=no_arr,
                                no_str=no_str)
-    if isinstance(value, bytes):  # 'byte' / 'octet' fields
-        return value[0] if len(value) == 1 else list(value)
+    if isinstance(value, bytes):  # 'byte' / 'octet' values: characters, as rosidl_runtime_py
+        if truncate_length is not None and len(value) > truncate_length:
+            return ''.join(chr(c) for c in value[:truncate_length]) + '...'
+        return ''.join(chr(c) for c in value)
     if isinstance(value, str):
         if no_str:
-            return '<string length: {}>'.format(len(value))
+            return f'<string length: <{len(value)}>>'
         if truncate_length is not None and len(value) > truncate_length:
             return value[:truncate_length] + '...'
         return value
@@ -114,15 +116,47 @@ def message_to_dict(msg: Any, *, truncate_length: int | None = None, no_arr: boo
     return result
 
 
-def to_yaml(data: Any) -> str:
-    """Block-style YAML in insertion order, as the real ros2cli prints it."""
-    return yaml.safe_dump(data, default_flow_style=False, sort_keys=False, allow_unicode=True,
-                          width=1 << 30)
+def to_yaml(data: Any, flow_style: bool = False) -> str:
+    """YAML in insertion order, block style unless flow_style, as the real ros2cli prints it."""
+    return yaml.safe_dump(data, default_flow_style=flow_style, sort_keys=False,
+                          allow_unicode=True, width=1 << 30)
 
 
-def message_to_yaml(msg: Any, **options: Any) -> str:
-    """A message as YAML text (options as for message_to_dict)."""
-    return to_yaml(message_to_dict(msg, **options))
+def message_to_yaml(msg: Any, *, flow_style: bool = False, **options: Any) -> str:
+    """A message as YAML text (other options as for message_to_dict)."""
+    return to_yaml(message_to_dict(msg, **options), flow_style=flow_style)
+
+
+def message_to_csv(msg: Any, *, truncate_length: int | None = None, no_arr: bool = False,
+                   no_str: bool = False) -> str:
+    """A message as one line of comma-separated values (``topic echo --csv``).
+
+    Every leaf in field order, nested messages flattened; Python's str() of each value, as
+    rosidl_runtime_py.message_to_csv (so booleans are True/False).
+    """
+    def to_string(value: Any, field_type: str | None = None) -> str:
+        if isinstance(value, ARRAY_TYPES):
+            if no_arr and field_type is not None:
+                return _abbreviate_array(value, field_type)
+            parts = []
+            for index, item in enumerate(value):
+                if truncate_length is not None and index >= truncate_length:
+                    parts.append('...')
+                    break
+                parts.append(to_string(item))
+            return ','.join(parts)
+        if isinstance(value, (bool, bytes, float, int, str, np.number)):
+            if no_str and isinstance(value, str):
+                value = f'<string length: <{len(value)}>>'
+            elif isinstance(value, (bytes, str)) and truncate_length is not None \
+                    and len(value) > truncate_length:
+                value = value[:truncate_length] + (b'...' if isinstance(value, bytes) else '...')
+            return str(value)
+        return message_to_csv(value, truncate_length=truncate_length, no_arr=no_arr,
+                              no_str=no_str)
+
+    return ','.join(to_string(getattr(msg, name), field_type)
+                    for name, field_type in msg.get_fields_and_field_types().items())
 
 
 def _element_type(field_type: str) -> str:

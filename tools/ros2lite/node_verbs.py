@@ -3,13 +3,14 @@ from __future__ import annotations
 
 import argparse
 
-from ros2lite.common import CliError, CliNode, add_spin_time, full_node_name, split_node_name
+from ros2lite.common import (CliError, CliNode, add_strategy_arguments, full_node_name,
+                             split_node_name)
 
 ACTION_INFIX = '/_action/'
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         cli.settle(args.spin_time)
         names = sorted(n for n in cli.node_names() if n != cli.own_name()
                        and (args.all or not split_node_name(n)[1].startswith('_')))
@@ -21,10 +22,16 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _section(title: str, entries: list[tuple[str, list[str]]]) -> None:
+def _is_hidden(name: str) -> bool:
+    return any(token.startswith('_') for token in name.split('/'))
+
+
+def _section(title: str, entries: list[tuple[str, list[str]]], include_hidden: bool) -> None:
+    """One section of 'node info'; an empty one is a blank line, as ros2node prints it."""
     print(f'  {title}:')
-    for name, types in sorted(entries):
-        print(f"    {name}: {', '.join(types)}")
+    lines = [f"    {name}: {', '.join(types)}" for name, types in sorted(entries)
+             if include_hidden or not _is_hidden(name)]
+    print('\n'.join(lines))
 
 
 def _split_actions(services: list[tuple[str, list[str]]]) -> tuple[list, list]:
@@ -40,7 +47,7 @@ def _split_actions(services: list[tuple[str, list[str]]]) -> tuple[list, list]:
 def cmd_info(args: argparse.Namespace) -> int:
     full = full_node_name(args.node_name)
     namespace, name = split_node_name(full)
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         if not cli.wait_for_node(full, args.spin_time):
             raise CliError(f"Unable to find node '{full}'")
         # The node's endpoints may arrive a little after its name: let the graph settle.
@@ -53,12 +60,11 @@ def cmd_info(args: argparse.Namespace) -> int:
         clients, action_clients = _split_actions(
             graph.get_client_names_and_types_by_node(name, namespace))
     print(full)
-    _section('Subscribers', subscribers)
-    _section('Publishers', publishers)
-    _section('Service Servers', servers)
-    _section('Service Clients', clients)
-    _section('Action Servers', action_servers)
-    _section('Action Clients', action_clients)
+    for title, entries in (('Subscribers', subscribers), ('Publishers', publishers),
+                           ('Service Servers', servers), ('Service Clients', clients),
+                           ('Action Servers', action_servers),
+                           ('Action Clients', action_clients)):
+        _section(title, entries, args.include_hidden)
     return 0
 
 
@@ -70,9 +76,11 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
                          help='Display all nodes even hidden ones')
     listing.add_argument('-c', '--count-nodes', action='store_true',
                          help='Only display the number of nodes discovered')
-    add_spin_time(listing)
+    add_strategy_arguments(listing)
     listing.set_defaults(func=cmd_list)
     info = verbs.add_parser('info', help='Output information about a node')
     info.add_argument('node_name', help='Node name to request information')
-    add_spin_time(info)
+    info.add_argument('--include-hidden', action='store_true',
+                      help='Display hidden topics, services, and actions as well')
+    add_strategy_arguments(info)
     info.set_defaults(func=cmd_info)

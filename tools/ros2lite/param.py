@@ -2,13 +2,15 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 import yaml
 from rcl_interfaces.msg import Parameter, ParameterDescriptor, ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
 
-from ros2lite.common import CliError, CliNode, add_spin_time, full_node_name, split_node_name
+from ros2lite.common import (CliError, CliNode, add_strategy_arguments, full_node_name,
+                             split_node_name)
 from ros2lite.msgconv import to_yaml
 
 TYPE_NAMES = {
@@ -83,7 +85,7 @@ def parameter_value_to_python(value: ParameterValue) -> Any:
 def _wait_node(cli: CliNode, node_name: str, timeout: float) -> str:
     full = full_node_name(node_name)
     if not cli.wait_for_node(full, timeout):
-        raise CliError(f'Node not found: {full}')
+        raise CliError('Node not found')
     return full
 
 
@@ -106,7 +108,7 @@ def _describe(cli: CliNode, node: str, names: list[str], timeout: float) -> list
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         if args.node_name:
             nodes = [_wait_node(cli, args.node_name, args.spin_time)]
         else:
@@ -135,11 +137,16 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_get(args: argparse.Namespace) -> int:
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         node = _wait_node(cli, args.node_name, args.spin_time)
         values = _get_values(cli, node, [args.parameter_name], args.spin_time)
-    if not values or values[0].type not in _GET_LABELS:
-        raise CliError('Parameter not set.')
+    if not values:  # rclpy answers an undeclared name with no value
+        raise CliError('Parameter not set')
+    if values[0].type == ParameterType.PARAMETER_NOT_SET:
+        print('Parameter not set.')
+        return 0
+    if values[0].type not in _GET_LABELS:
+        raise CliError(f"Unknown parameter type '{values[0].type}'")
     label = _GET_LABELS[values[0].type][0]
     value = parameter_value_to_python(values[0])
     print(value if args.hide_type else f'{label} {value}')
@@ -147,19 +154,18 @@ def cmd_get(args: argparse.Namespace) -> int:
 
 
 def cmd_set(args: argparse.Namespace) -> int:
+    """As ros2param 0.32: a value the node rejects is reported on stderr with status 0."""
     parameter = Parameter(name=args.parameter_name,
                           value=parameter_value_from_string(args.value))
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         node = _wait_node(cli, args.node_name, args.spin_time)
         response = cli.call(SetParameters, f'{node}/set_parameters',
                             SetParameters.Request(parameters=[parameter]), args.spin_time)
     result = response.results[0]
-    message = 'Set parameter successful' if result.successful else 'Set parameter failed'
+    message = 'Set parameter successful' if result.successful else 'Setting parameter failed'
     if result.reason:
         message += f': {result.reason}'
-    if not result.successful:
-        raise CliError(message)
-    print(message)
+    print(message, file=sys.stdout if result.successful else sys.stderr)
     return 0
 
 
@@ -174,25 +180,21 @@ def describe_text(descriptor: ParameterDescriptor) -> str:
         lines.append('  Constraints:')
         if descriptor.read_only:
             lines.append('    Read only: true')
-        if descriptor.dynamic_typing:
-            lines.append('    Dynamic typing: true')
-        for limits in list(descriptor.floating_point_range) + list(descriptor.integer_range):
-            lines.append(f'    Min value: {limits.from_value}')
-            lines.append(f'    Max value: {limits.to_value}')
-            if limits.step:
-                lines.append(f'    Step: {limits.step}')
+        ranges = list(descriptor.floating_point_range) + list(descriptor.integer_range)
+        if ranges:  # the real CLI shows the first range only
+            lines.append(f'    Min value: {ranges[0].from_value}')
+            lines.append(f'    Max value: {ranges[0].to_value}')
+            if ranges[0].step:
+                lines.append(f'    Step: {ranges[0].step}')
         if descriptor.additional_constraints:
             lines.append(f'    Additional constraints: {descriptor.additional_constraints}')
     return '\n'.join(lines)
 
 
 def cmd_describe(args: argparse.Namespace) -> int:
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         node = _wait_node(cli, args.node_name, args.spin_time)
-        names = _list_names(cli, node, args.spin_time)
-        missing = [n for n in args.parameter_names if n not in names]
-        if missing:
-            raise CliError(f"Parameter not declared on {node}: {', '.join(missing)}")
+        # An undeclared name gets no descriptor from rclpy: nothing printed, status 0.
         descriptors = _describe(cli, node, args.parameter_names, args.spin_time)
     for descriptor in descriptors:
         print(describe_text(descriptor))
@@ -214,11 +216,11 @@ def dump_dict(node: str, names: list[str], values: list) -> dict[str, Any]:
 
 
 def cmd_dump(args: argparse.Namespace) -> int:
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         node = _wait_node(cli, args.node_name, args.spin_time)
         names = _list_names(cli, node, args.spin_time)
         values = _get_values(cli, node, names, args.spin_time) if names else []
-    print(to_yaml(dump_dict(node, names, values)), end='')
+    print(to_yaml(dump_dict(node, names, values)))
     return 0
 
 
@@ -231,32 +233,38 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     listing.add_argument('--param-type', action='store_true',
                          help='Print parameter types with parameter names')
     listing.add_argument('--filter', help='Only list parameters whose name contains this')
-    add_spin_time(listing)
+    add_strategy_arguments(listing)
     listing.set_defaults(func=cmd_list)
 
     get = verbs.add_parser('get', help='Get parameter')
     get.add_argument('node_name', help='Name of the ROS node')
     get.add_argument('parameter_name', help='Name of the parameter')
     get.add_argument('--hide-type', action='store_true', help='Hide the type information')
-    add_spin_time(get)
+    add_strategy_arguments(get)
+    get.add_argument('--include-hidden-nodes', action='store_true',
+                     help='Consider hidden nodes as well')
     get.set_defaults(func=cmd_get)
 
     set_ = verbs.add_parser('set', help='Set parameter')
     set_.add_argument('node_name', help='Name of the ROS node')
     set_.add_argument('parameter_name', help='Name of the parameter')
     set_.add_argument('value', help='Value of the parameter (parsed as YAML)')
-    add_spin_time(set_)
+    add_strategy_arguments(set_)
+    set_.add_argument('--include-hidden-nodes', action='store_true',
+                      help='Consider hidden nodes as well')
     set_.set_defaults(func=cmd_set)
 
     describe = verbs.add_parser('describe', help='Show descriptive information about declared '
                                                  'parameters')
     describe.add_argument('node_name', help='Name of the ROS node')
     describe.add_argument('parameter_names', nargs='+', help='Names of the parameters')
-    add_spin_time(describe)
+    add_strategy_arguments(describe)
+    describe.add_argument('--include-hidden-nodes', action='store_true',
+                          help='Consider hidden nodes as well')
     describe.set_defaults(func=cmd_describe)
 
     dump = verbs.add_parser('dump', help='Dump the parameters of a node to the terminal '
                                          '(params-file YAML)')
     dump.add_argument('node_name', help='Name of the ROS node')
-    add_spin_time(dump)
+    add_strategy_arguments(dump)
     dump.set_defaults(func=cmd_dump)

@@ -4,6 +4,8 @@ from __future__ import annotations
 import argparse
 import os
 import shlex
+import signal
+import subprocess
 from pathlib import Path
 
 from ament_index_python.packages import (PackageNotFoundError, get_package_prefix,
@@ -36,16 +38,31 @@ def _without_ros2lite(python_path: str) -> str:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Replace this process with <prefix>/lib/<package>/<executable> and its arguments."""
+    """Run <prefix>/lib/<package>/<executable> with its arguments; return its status.
+
+    As ros2run 0.32: the executable is a child process that gets the terminal's Ctrl-C itself
+    (this process waits for it to finish), and a non-zero status is reported as
+    '[ros2run]: Process exited with failure N' (or the name of the signal that ended it).
+    """
     if args.executable not in package_executables(args.package):
         raise CliError('No executable found')
     path = str(Path(_prefix(args.package)) / 'lib' / args.package / args.executable)
     argv = [path, *args.argv]
     if args.prefix:
         argv = [*shlex.split(args.prefix), *argv]
-    os.environ['PYTHONPATH'] = _without_ros2lite(os.environ.get('PYTHONPATH', ''))
-    os.execvp(argv[0], argv)
-    return 1  # not reached
+    env = dict(os.environ, PYTHONPATH=_without_ros2lite(os.environ.get('PYTHONPATH', '')))
+    process = subprocess.Popen(argv, env=env)
+    while process.returncode is None:
+        try:
+            process.wait()
+        except KeyboardInterrupt:
+            pass   # the child got the signal too and shuts down; wait for it
+    if process.returncode != 0:
+        if -process.returncode in signal.Signals._value2member_map_:
+            print(f'[ros2run]: {signal.Signals(-process.returncode).name}')
+        else:
+            print(f'[ros2run]: Process exited with failure {process.returncode}')
+    return process.returncode
 
 
 def cmd_executables(args: argparse.Namespace) -> int:

@@ -2,22 +2,36 @@
 from __future__ import annotations
 
 import argparse
+import copy
 import math
 import sys
 import time
 from collections import deque
 from typing import Any
 
+import yaml
 from builtin_interfaces.msg import Time
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSPresetProfiles, QoSProfile,
                        ReliabilityPolicy, qos_profile_sensor_data)
 
-from ros2lite.common import (CliError, CliNode, add_spin_time, add_use_sim_time,
-                             full_topic_name)
-from ros2lite.msgconv import (MessageTypeError, get_message, message_to_dict, parse_yaml_values,
-                              set_message_fields, to_yaml)
+from ros2lite.common import (CliError, CliNode, add_strategy_arguments, full_topic_name,
+                             positive_float)
+from ros2lite.msgconv import (MessageTypeError, get_message, message_to_csv, message_to_yaml,
+                              parse_yaml_values, set_message_fields)
 
 DEFAULT_TRUNCATE_LENGTH = 128
+
+
+def unsigned_int(text: str) -> int:
+    """argparse type of --truncate-length, as ros2cli.helpers.unsigned_int."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError('value must be non-negative integer')
+    return value
 
 
 def is_hidden(name: str) -> bool:
@@ -28,19 +42,18 @@ def is_hidden(name: str) -> bool:
 def _message_class(type_name: str) -> type:
     try:
         return get_message(type_name)
-    except MessageTypeError as error:
-        raise CliError(str(error)) from None
+    except MessageTypeError:
+        raise CliError('The passed message type is invalid') from None
 
 
 def _topic_type(cli: CliNode, topic: str, timeout: float) -> str:
     """The single type of a topic in the graph, waiting for discovery up to timeout s."""
     types = cli.wait_for_topic(topic, timeout)
     if not types:
-        raise CliError(f"Could not determine the type for the passed topic '{topic}': it does "
-                       f'not appear to be published after {timeout:g} s')
+        raise CliError('Could not determine the type for the passed topic')
     if len(types) > 1:
-        raise CliError(f"The topic '{topic}' has more than one type: {', '.join(types)}; "
-                       'pass the type explicitly')
+        raise CliError(f"Cannot echo topic '{topic}', as it contains more than one type: "
+                       f"[{', '.join(types)}]")
     return types[0]
 
 
@@ -73,31 +86,45 @@ def _apply_qos_overrides(profile: QoSProfile, args: argparse.Namespace) -> QoSPr
 
 
 def choose_subscription_qos(cli: CliNode, topic: str, args: argparse.Namespace) -> QoSProfile:
-    """The QoS to subscribe with: the user's, or one compatible with every publisher.
+    """The QoS to subscribe with, chosen as ros2topic 0.32's echo does.
 
-    Like the real echo: reliable only when all publishers are reliable, transient-local only
-    when all are; an explicit --qos-profile is the base that the other options override.
+    With any of --qos-reliability/-durability/-depth/-history: the profile (default
+    sensor_data) with those overrides. Otherwise the profile adapted to the publishers:
+    reliable only when all publishers are reliable, transient-local only when all are (a note
+    on stdout when only some are).
     """
-    if args.qos_profile is not None:
-        return _apply_qos_overrides(QoSPresetProfiles.get_from_short_key(args.qos_profile),
-                                    args)
-    profile = QoSProfile(depth=10)
+    profile = copy.copy(QoSPresetProfiles.get_from_short_key(args.qos_profile or 'sensor_data'))
+    if any(getattr(args, name) is not None
+           for name in ('qos_reliability', 'qos_durability', 'qos_depth', 'qos_history')):
+        return _apply_qos_overrides(profile, args)
     publishers = cli.node.get_publishers_info_by_topic(topic)
-    if publishers:
-        reliable = sum(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE
-                       for p in publishers)
-        transient = sum(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
-                        for p in publishers)
-        profile.reliability = (ReliabilityPolicy.RELIABLE if reliable == len(publishers)
-                               else ReliabilityPolicy.BEST_EFFORT)
-        profile.durability = (DurabilityPolicy.TRANSIENT_LOCAL if transient == len(publishers)
-                              else DurabilityPolicy.VOLATILE)
-    return _apply_qos_overrides(profile, args)
+    if not publishers:
+        return profile
+    reliable = sum(p.qos_profile.reliability == ReliabilityPolicy.RELIABLE for p in publishers)
+    transient = sum(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                    for p in publishers)
+    if reliable == len(publishers):
+        profile.reliability = ReliabilityPolicy.RELIABLE
+    else:
+        if reliable:
+            print('Some, but not all, publishers are offering QoSReliabilityPolicy.RELIABLE. '
+                  'Falling back to QoSReliabilityPolicy.BEST_EFFORT as it will connect to all '
+                  'publishers')
+        profile.reliability = ReliabilityPolicy.BEST_EFFORT
+    if transient == len(publishers):
+        profile.durability = DurabilityPolicy.TRANSIENT_LOCAL
+    else:
+        if transient:
+            print('Some, but not all, publishers are offering '
+                  'QoSDurabilityPolicy.TRANSIENT_LOCAL. Falling back to '
+                  'QoSDurabilityPolicy.VOLATILE as it will connect to all publishers')
+        profile.durability = DurabilityPolicy.VOLATILE
+    return profile
 
 
 # -- list / type / info -------------------------------------------------------------------
 def cmd_list(args: argparse.Namespace) -> int:
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         cli.settle(args.spin_time)
         topics = sorted((name, types) for name, types in cli.node.get_topic_names_and_types()
                         if args.include_hidden_topics or not is_hidden(name))
@@ -111,18 +138,16 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 def cmd_type(args: argparse.Namespace) -> int:
     topic = full_topic_name(args.topic_name)
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         types = cli.wait_for_topic(topic, args.spin_time)
-    if not types:
-        raise CliError(f"Unknown topic '{topic}'")
     for type_name in types:
         print(type_name)
-    return 0
+    return 0 if types else 1   # an unknown topic: no output, status 1, as ros2topic
 
 
 def cmd_info(args: argparse.Namespace) -> int:
     topic = full_topic_name(args.topic_name)
-    with CliNode() as cli:
+    with CliNode(use_sim_time=args.use_sim_time) as cli:
         types = cli.wait_for_topic(topic, args.spin_time)
         if not types:
             raise CliError(f"Unknown topic '{topic}'")
@@ -143,37 +168,82 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 # -- echo ---------------------------------------------------------------------------------
-def _select_field(data: Any, field: str | None) -> Any:
-    for name in (field.split('.') if field else []):
-        if not isinstance(data, dict) or name not in data:
-            raise CliError(f"Invalid field value '{field}'")
-        data = data[name]
-    return data
+def _lost_message(status: Any) -> None:
+    print('A message was lost!!!\n\ttotal count change:'
+          f'{status.total_count_change}\n\ttotal count: {status.total_count}', end='---\n',
+          flush=True)
+
+
+class _Echo:
+    """What one received message prints, by the options of ``topic echo``."""
+
+    def __init__(self, args: argparse.Namespace) -> None:
+        self.args = args
+        self.truncate = None if args.full_length else args.truncate_length
+        self.field = None
+        if args.field is not None:
+            self.field = [name for name in args.field.split('.') if name]
+            if not self.field:
+                raise CliError(f"Invalid field value '{args.field}'")
+        self.filter = None
+        if args.filter_expr:
+            code = compile(args.filter_expr, '<filter>', 'eval')
+            self.filter = lambda m: eval(code, {}, {'m': m})  # noqa: S307 (as ros2topic)
+
+    def text(self, msg: Any, info: dict | None) -> str | None:
+        """The text to print for one message ('' for none: filtered out)."""
+        for name in self.field or []:
+            try:
+                msg = getattr(msg, name)
+            except AttributeError as error:
+                raise CliError(f"Invalid field '{'.'.join(self.field)}': {error}") from None
+        if self.filter is not None and not self.filter(msg):
+            return ''
+        args = self.args
+        if not hasattr(msg, 'get_fields_and_field_types'):   # a raw buffer or a plain value
+            head = f'---Got new message, message info:---\n{info}\n---Message data:---\n' \
+                if args.include_message_info else ''
+            return f'{head}{msg}\n---\n'
+        if args.csv:
+            line = message_to_csv(msg, truncate_length=self.truncate, no_arr=args.no_arr,
+                                  no_str=args.no_str)
+            if args.include_message_info:
+                line = ','.join(str(v) for v in info.values()) + ',' + line
+            return line + '\n'
+        head = yaml.dump(info) + '---\n' if args.include_message_info else ''
+        return head + message_to_yaml(msg, truncate_length=self.truncate, no_arr=args.no_arr,
+                                      no_str=args.no_str, flow_style=args.flow_style) + '---\n'
 
 
 def cmd_echo(args: argparse.Namespace) -> int:
     topic = full_topic_name(args.topic_name)
-    truncate = None if args.full_length else args.truncate_length
+    echo = _Echo(args)
     with CliNode(use_sim_time=args.use_sim_time) as cli:
-        type_name = args.message_type or _topic_type(cli, topic, args.spin_time)
-        msg_class = _message_class(type_name)
-        if args.qos_profile is None and args.qos_reliability is None:
-            # Learn the publishers' QoS first, so that the subscription is compatible.
-            cli.spin_until(lambda: cli.node.count_publishers(topic) > 0, args.spin_time)
+        # Learn the publishers (type and QoS) first, so that the subscription is compatible.
+        cli.spin_until(lambda: cli.node.count_publishers(topic) > 0, args.spin_time)
         qos = choose_subscription_qos(cli, topic, args)
+        if args.message_type is None:
+            type_name = _topic_type(cli, topic, 0.0)
+        else:
+            type_name = args.message_type
+        msg_class = _message_class(type_name)
         received: deque = deque()
-        cli.node.create_subscription(msg_class, topic, lambda msg: received.append(msg), qos)
-        while True:
-            cli.spin_once(0.1)
+        events = None if args.no_lost_messages else SubscriptionEventCallbacks(
+            message_lost=_lost_message)
+        cli.node.create_subscription(msg_class, topic,
+                                     lambda msg, info: received.append((msg, info)), qos,
+                                     event_callbacks=events, raw=args.raw)
+        deadline = math.inf if args.timeout is None else time.monotonic() + args.timeout
+        while time.monotonic() < deadline:
+            cli.spin_once(min(0.1, max(0.0, deadline - time.monotonic())))
             while received:
-                data = _select_field(message_to_dict(
-                    received.popleft(), truncate_length=truncate, no_arr=args.no_arr,
-                    no_str=args.no_str), args.field)
-                text = to_yaml(data) if isinstance(data, (dict, list)) else f'{data}\n'
-                sys.stdout.write(text + '---\n')
-                sys.stdout.flush()
-                if args.once:
-                    return 0
+                text = echo.text(*received.popleft())
+                if text:
+                    sys.stdout.write(text)
+                    sys.stdout.flush()
+                    if args.once:
+                        return 0
+    return 0
 
 
 # -- hz -----------------------------------------------------------------------------------
@@ -208,7 +278,7 @@ def cmd_hz(args: argparse.Namespace) -> int:
     with CliNode(use_sim_time=args.use_sim_time) as cli:
         msg_class = _message_class(_topic_type(cli, topic, args.spin_time))
         meter = RateMeter(args.window)
-        if args.use_sim_time:
+        if args.use_sim_time and not args.wall_time:
             def stamp() -> float:
                 return cli.node.get_clock().now().nanoseconds * 1e-9
         else:
@@ -245,7 +315,7 @@ def cmd_pub(args: argparse.Namespace) -> int:
         # Check the values before touching the graph ('now'/'auto' stamps are filled later).
         set_message_fields(msg_class(), values, now=Time)
     except ValueError as error:
-        raise CliError(f'Failed to populate message: {error}') from None
+        raise CliError(f'Failed to populate field: {error}') from None
     wait_for = args.wait_matching_subscriptions
     if wait_for is None:
         wait_for = 1 if times else 0
@@ -295,12 +365,12 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
                          help='Only display the number of topics discovered')
     listing.add_argument('--include-hidden-topics', action='store_true',
                          help='Consider hidden topics as well')
-    add_spin_time(listing)
+    add_strategy_arguments(listing)
     listing.set_defaults(func=cmd_list)
 
     type_ = verbs.add_parser('type', help='Print the type of a topic')
     type_.add_argument('topic_name', help="Name of the ROS topic to get type (e.g. '/chatter')")
-    add_spin_time(type_)
+    add_strategy_arguments(type_)
     type_.set_defaults(func=cmd_type)
 
     info = verbs.add_parser('info', help='Print information about a topic')
@@ -308,33 +378,52 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     info.add_argument('-v', '--verbose', action='store_true',
                       help='Prints detailed information like the node name, node namespace, '
                            'topic type, GUID and QoS profile of the endpoints')
-    add_spin_time(info)
+    add_strategy_arguments(info)
     info.set_defaults(func=cmd_info)
 
     echo = verbs.add_parser('echo', help='Output messages from a topic')
+    add_strategy_arguments(echo)
     echo.add_argument('topic_name', help="Name of the ROS topic to listen to (e.g. '/chatter')")
     echo.add_argument('message_type', nargs='?',
                       help="Type of the ROS message (e.g. 'std_msgs/msg/String')")
     add_qos_arguments(echo, 'subscribe')
-    echo.add_argument('--once', action='store_true', help='Print the first message and exit')
-    echo.add_argument('--field', help="Echo a selected field of a message ('a.b')")
+    echo.add_argument('--csv', action='store_true',
+                      help='Output all recursive fields separated by commas (e.g. for plotting)')
+    echo.add_argument('--field', help="Echo a selected field of a message. Use '.' to select "
+                                      'sub-fields (e.g. pose.pose.position)')
     echo.add_argument('-f', '--full-length', action='store_true',
                       help='Output all elements for arrays, bytes, and string')
-    echo.add_argument('-l', '--truncate-length', type=int, default=DEFAULT_TRUNCATE_LENGTH,
+    echo.add_argument('-l', '--truncate-length', type=unsigned_int,
+                      default=DEFAULT_TRUNCATE_LENGTH,
                       help='The length to truncate arrays, bytes, and string to '
                            f'(default: {DEFAULT_TRUNCATE_LENGTH})')
-    echo.add_argument('--no-arr', action='store_true', help="Don't print array fields")
-    echo.add_argument('--no-str', action='store_true', help="Don't print string fields")
-    add_use_sim_time(echo)
-    add_spin_time(echo)
+    echo.add_argument('--no-arr', action='store_true', help="Don't print array fields of messages")
+    echo.add_argument('--no-str', action='store_true',
+                      help="Don't print string fields of messages")
+    echo.add_argument('--flow-style', action='store_true',
+                      help='Print collections in the flow style (not available with csv format)')
+    echo.add_argument('--no-lost-messages', action='store_true',
+                      help="Don't report when a message is lost")
+    echo.add_argument('--raw', action='store_true', help='Echo the raw binary representation')
+    echo.add_argument('--filter', dest='filter_expr',
+                      help='Python expression to filter messages that are printed. Expression '
+                           'can use Python builtins as well as m (the message).')
+    echo.add_argument('--once', action='store_true',
+                      help='Print the first message received and then exit.')
+    echo.add_argument('--timeout', metavar='N', type=positive_float,
+                      help='Set a timeout in seconds for waiting')
+    echo.add_argument('-i', '--include-message-info', action='store_true',
+                      help='Shows the associated message info.')
     echo.set_defaults(func=cmd_echo)
 
     hz = verbs.add_parser('hz', help='Print the average publishing rate to screen')
     hz.add_argument('topic_name', help="Name of the ROS topic to listen to (e.g. '/chatter')")
     hz.add_argument('-w', '--window', type=int, default=10000, metavar='WINDOW',
                     help='Window size, in # of messages, for calculating rate (default: 10000)')
-    add_use_sim_time(hz)
-    add_spin_time(hz)
+    hz.add_argument('--wall-time', action='store_true',
+                    help='Calculates rate using wall time, which can be helpful when clock is '
+                         'not published during simulation')
+    add_strategy_arguments(hz)
     hz.set_defaults(func=cmd_hz)
 
     pub = verbs.add_parser('pub', help='Publish a message to a topic')
@@ -360,5 +449,5 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
                      help='Keep the publishing node alive for N seconds after the last msg '
                           '(default: 0.1)')
     add_qos_arguments(pub, 'publish')
-    add_use_sim_time(pub)
+    add_strategy_arguments(pub)
     pub.set_defaults(func=cmd_pub)
