@@ -12,6 +12,13 @@
   <exec_depend>follower_control</exec_depend>
   <exec_depend>follower_drivers</exec_depend>
   <exec_depend>follower_core</exec_depend>
+  <exec_depend>follower_ros</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- record/play write and read bags with the rosbags library (PyPI, pinned in
+       requirements.txt; no rosdep key): pip install rosbags -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -25,6 +25,8 @@ setup(
             'sim = follower_bringup.sim:main',
             'robot = follower_bringup.robot:main',
             'launch_nodes = follower_bringup.launch_nodes:main',
+            'record = follower_bringup.record:main',
+            'play = follower_bringup.play:main',
         ],
     },
 )
