@@ -12,7 +12,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
-        ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml') + glob('config/*.json')),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -27,6 +27,7 @@ setup(
             'launch_nodes = follower_bringup.launch_nodes:main',
             'record = follower_bringup.record:main',
             'play = follower_bringup.play:main',
+            'foxglove_bridge = follower_bringup.foxglove_bridge:main',
         ],
     },
 )

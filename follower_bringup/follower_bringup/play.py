@@ -63,9 +63,9 @@ class BagPlayer(Node):
         missing = wanted - {c.topic for c in self.reader.connections}
         if missing:
             raise ValueError(f'not in the bag {bag}: {", ".join(sorted(missing))}')
-        self.bag_publishers = {c.id: self.create_publisher(message_class(c.msgtype), c.topic,
-                                                       publisher_qos(c))
-                           for c in self.connections}
+        self.bag_publishers = {
+            c.id: self.create_publisher(message_class(c.msgtype), c.topic, publisher_qos(c))
+            for c in self.connections}
         self.clock_publisher = None
         if clock_rate is not None:
             from rosgraph_msgs.msg import Clock
