@@ -28,6 +28,7 @@ setup(
             'record = follower_bringup.record:main',
             'play = follower_bringup.play:main',
             'foxglove_bridge = follower_bringup.foxglove_bridge:main',
+            'bag_snapshot = follower_bringup.bag_snapshot:main',
         ],
     },
 )

@@ -174,3 +174,15 @@ def test_record_and_play_refuse_bad_command_lines(ros: RosHarness, recorded: Pat
     missing = ros.start('follower_bringup', 'play', args=(str(recorded), '--topics', '/nope'))
     assert missing.wait(timeout=30.0) == 1, missing.output()
     assert 'not in the bag' in missing.output() and 'Traceback' not in missing.output()
+
+
+def test_bag_snapshot_draws_the_layouts_views_from_the_bag(ros: RosHarness,
+                                                           recorded: Path) -> None:
+    import cv2
+    out = ros.tmp_path / 'snapshot.png'
+    snapshot = ros.start('follower_bringup', 'bag_snapshot',
+                         args=(str(recorded), '--out', str(out), '--time', '2.0'))
+    assert snapshot.wait(timeout=120.0) == 0, snapshot.output()
+    picture = cv2.imread(str(out))
+    assert picture is not None and picture.shape == (560, 1120, 3), snapshot.output()
+    assert picture.std() > 10   # not a blank canvas
