@@ -17,8 +17,12 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- record/play write and read bags with the rosbags library (PyPI, pinned in
-       requirements.txt; no rosdep key): pip install rosbags -->
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-opencv</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <!-- From PyPI (pinned in requirements.txt; no rosdep keys): record/play/bag_snapshot write
+       and read bags with rosbags, foxglove_bridge serves Foxglove with foxglove-sdk:
+       pip install rosbags foxglove-sdk -->
 
   <test_depend>python3-pytest</test_depend>
 

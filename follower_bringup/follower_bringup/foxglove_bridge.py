@@ -32,11 +32,11 @@ from typing import Any
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data
 from rclpy.utilities import remove_ros_args
 
 from follower_bringup.launch_options import DEFAULT_FOXGLOVE_PORT
 from follower_bringup.record import message_class
+from follower_ros.qos import SENSOR_QOS
 
 DEBUG_IMAGE = 'ball/debug_image'
 JPEG_QUALITY = 80
@@ -190,7 +190,7 @@ class FoxgloveBridge(Node):
                 self.channels[f'{topic}/path'] = self._path_channel(f'{topic}/path')
                 self.paths[topic] = []
         self.subscribed[topic] = self.create_subscription(
-            msg_class, topic, lambda msg, t=topic: callback(t, msg), qos_profile_sensor_data)
+            msg_class, topic, lambda msg, t=topic: callback(t, msg), SENSOR_QOS)
         self.get_logger().info(f'serving {topic} [{type_name}]')
 
     def _log_time(self, msg: Any) -> int:

@@ -2,6 +2,7 @@
 
     ros2 run follower_bringup sim --scenario env1            # the paper's environment 1
     ros2 run follower_bringup sim --scenario my_world.yaml --real-time-factor 3
+    ros2 run follower_bringup sim --duration 10 --bag runs/env1_bag --foxglove --namespace r1
 
 Starts sim_world (world + mock camera, sonars, motors), odometry, ball_detector, planner and
 pi_controller as separate processes on simulated time. The run ends when the scenario's
