@@ -218,9 +218,8 @@ class Launcher:
                 self.stop_all()
                 return EXIT_NODE_FAILED
             failed = self._wait()
-            running = [name for name, p in self.processes.items() if p.poll() is None]
             self.stop_all()
-            return self._final_status(failed, running)
+            return self._final_status(failed)
         finally:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
@@ -241,10 +240,12 @@ class Launcher:
         self.say('interrupted; stopping all nodes')
         return ''
 
-    def _final_status(self, failed: str, stopped: list[str]) -> int:
-        """0 when no node died and every node we stopped exited with status 0."""
-        unclean = [f'{name} (status {self.processes[name].returncode})' for name in stopped
-                   if self.processes[name].returncode != 0]
+    def _final_status(self, failed: str) -> int:
+        """0 when no node died and every node exited with status 0 (``failed``: the one seen
+        dying first, already reported)."""
+        unclean = [f'{name} (status {process.returncode})'
+                   for name, process in self.processes.items()
+                   if process.returncode != 0 and name != failed]
         if unclean:
             self.say(f'not stopped cleanly: {", ".join(unclean)}')
         if failed or unclean:

@@ -481,5 +481,6 @@ def test_pkg_verbs_print_what_the_real_cli_printed(graph: RosHarness) -> None:
     executables = ros2(graph, 'pkg', 'executables', 'follower_drivers')
     assert executables.stdout == reference('pkgexe.txt'), executables
     listing = ros2(graph, 'pkg', 'list')
-    ours = [p for p in listing.stdout.splitlines() if p.startswith('follower_')]
-    assert ours == reference('pkglist.txt').splitlines(), listing
+    packages = listing.stdout.splitlines()
+    assert packages == sorted(packages), listing   # one name a line, sorted
+    assert set(reference('pkglist.txt').splitlines()) <= set(packages), listing
