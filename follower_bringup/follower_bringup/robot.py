@@ -19,7 +19,9 @@ import argparse
 import sys
 
 from follower_bringup.compose import board_file, run_specs
-from follower_bringup.graphs import robot_graph
+from follower_bringup.graphs import GRAPH_TOPICS, robot_graph
+from follower_bringup.launch_options import (add_launch_options, apply_launch_options,
+                                             parse_launch_args)
 from follower_bringup.process_launcher import LaunchError, Launcher
 
 FAKEABLE = ('ultrasonic', 'motor_driver')
@@ -36,7 +38,11 @@ def main(argv: list[str] | None = None) -> int:
                         help='all nodes in this process on one executor (small boards)')
     parser.add_argument('--fake-devices', action='store_true',
                         help='sonars and motors on fake devices (tests, a dry run)')
-    args, _ = parser.parse_known_args(sys.argv[1:] if argv is None else argv)
+    add_launch_options(parser)
+    args = parse_launch_args(parser, sys.argv[1:] if argv is None else argv)
+    if args.single_process and (args.namespace or args.bag or args.foxglove):
+        parser.error('--single-process runs the nodes only: start --namespace, --bag and '
+                     '--foxglove runs with separate processes')
     try:
         board = [board_file(args.board)] if args.board else []
         specs = robot_graph(camera_device=args.camera_device, video_file=args.video,
@@ -51,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
                 spec.param_files.extend(board)
         if args.single_process:
             return run_specs(specs, board)
+        specs = apply_launch_options(specs, args, topics=GRAPH_TOPICS, sim_time=False)
     except (LaunchError, KeyError) as error:
         print(f'robot: {error}', file=sys.stderr)
         return 1
