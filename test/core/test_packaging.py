@@ -46,6 +46,10 @@ THIRD_PARTY: dict[str, tuple[str, str]] = {
     # pip gpiod 2.x (requirements.txt).
     'gpiod': ('python3-libgpiod', 'gpiod'),
 }
+# PyPI-only libraries (no rosdep key): the package.xml must name their pip name in a comment
+# (what `pip install` to run), and requirements.txt must pin them.
+PIP_ONLY: dict[str, str] = {'rosbags': 'rosbags', 'foxglove': 'foxglove-sdk',
+                            'mcap': 'mcap', 'websockets': 'websockets'}
 # ROS 2 packages imported under their own name (their rosdep key is the package name).
 ROS_PACKAGES = frozenset({
     'rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs',
@@ -82,7 +86,7 @@ def imported_modules(folder: Path) -> dict[str, set[str]]:
 
 def rosdep_key(module: str) -> str | None:
     """The rosdep key of an imported top-level module; None for the standard library."""
-    if module in sys.stdlib_module_names or module == '__future__':
+    if module in sys.stdlib_module_names or module == '__future__' or module in PIP_ONLY:
         return None
     if module in THIRD_PARTY:
         return THIRD_PARTY[module][0]
@@ -132,6 +136,17 @@ def test_package_xml_declares_nothing_unused(package):
     assert not unused, (f'{PACKAGES[package][0]}/package.xml declares {sorted(unused)}, which '
                         'no Python file of the package imports (remove it, or give the reason '
                         'in RUNTIME_ONLY)')
+
+
+@pytest.mark.parametrize('package', sorted(PACKAGES))
+def test_pip_only_libraries_are_named_in_package_xml_and_pinned(package):
+    modules = imported_modules(ROOT / PACKAGES[package][1])
+    xml = (ROOT / PACKAGES[package][0] / 'package.xml').read_text(encoding='utf-8')
+    pins = (ROOT / 'requirements.txt').read_text(encoding='utf-8')
+    for module in sorted(set(modules) & set(PIP_ONLY)):
+        pip_name = PIP_ONLY[module]
+        assert pip_name in xml, f'{package}/package.xml: say "pip install {pip_name}" in a comment'
+        assert f'\n{pip_name}==' in pins, f'requirements.txt does not pin {pip_name}'
 
 
 def test_tests_declare_pytest():
