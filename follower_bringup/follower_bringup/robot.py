@@ -11,7 +11,7 @@ file. ``--single-process`` runs every node in this one process on one executor (
 otherwise each node is a process of its own. ``--fake-devices`` puts the sonar and motor
 drivers on fake devices (backend fake: the hardware code on a fake gpiod chip and PWM tree).
 A driver whose hardware is missing exits with status 1 and a message, and the whole graph
-stops. Ctrl-C: exit status 130 with separate processes, 0 in the single process.
+stops. Ctrl-C or SIGTERM: exit status 0 once every node exited cleanly, in both modes.
 """
 from __future__ import annotations
 

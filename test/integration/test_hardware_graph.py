@@ -88,7 +88,7 @@ def test_robot_graph_on_fake_devices_runs_and_stops_with_the_motors_off(
         assert 'librcl' in maps and 'torch' not in maps     # numpy inference only
     status = process.interrupt(timeout=30.0)
     output = process.log_path.read_text(encoding='utf-8', errors='replace')
-    assert status == (0 if single_process else 130), output
+    assert status == 0, output            # a stop asked for by the user, nodes exited cleanly
     for channel in (0, 1):
         assert tree.read('pwmchip0', channel) == {'period': 50000, 'duty_cycle': 0,
                                                   'enable': 0}, output[-3000:]
