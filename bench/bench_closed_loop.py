@@ -25,6 +25,7 @@ sys.path.insert(0, str(ROOT / 'src'))
 
 from follower_core.closed_loop import (demonstrator_policy, evaluate,  # noqa: E402
                                        lstm_policy, model_policy, run_episode)
+from follower_core.planner_config import GUARDED, UNGUARDED  # noqa: E402
 from follower_core.planner_model import PlannerModel  # noqa: E402
 from follower_core.recurrent import LSTMPlannerModel  # noqa: E402
 from follower_core.sim import load_scenario, random_scenario  # noqa: E402
@@ -36,9 +37,9 @@ SHIPPED_LSTM = ROOT / 'follower_planner' / 'models' / 'lstm_planner.json'
 RESULTS = ROOT / 'bench' / 'results' / 'closed_loop.json'
 
 
-def run_job(job: tuple[str, str, int | None]) -> dict:
-    """One episode: (policy name, scenario name or 'random:<seed>', world seed)."""
-    policy_name, scenario_name, seed = job
+def run_job(job: tuple[str, str, int | None, str]) -> dict:
+    """One episode: (policy name, scenario name or 'random:<seed>', world seed, guard)."""
+    policy_name, scenario_name, seed, guard = job
     if scenario_name.startswith('random:'):
         scenario = random_scenario(int(scenario_name.split(':')[1]))
     else:
@@ -49,7 +50,8 @@ def run_job(job: tuple[str, str, int | None]) -> dict:
         policy = lstm_policy(LSTMPlannerModel.load(SHIPPED_LSTM))
     else:
         policy = demonstrator_policy()
-    result = evaluate(run_episode(scenario, policy, seed=seed))
+    result = evaluate(run_episode(scenario, policy, seed=seed,
+                                  guard=GUARDED if guard == 'guarded' else UNGUARDED))
     result.update(policy=policy_name, scenario=scenario_name, seed=result['seed'])
     return result
 
@@ -65,6 +67,7 @@ def summarise(results: list[dict], policy: str) -> dict:
         'random_success': sum(r['success'] for r in random_rows),
         'random_runs': len(random_rows),
         'collisions': sum(r['collisions'] > 0 for r in rows),
+        'max_blind_travel_m': max((r['max_blind_travel'] for r in rows), default=None),
         'failures': [(r['scenario'], r['seed'], round(r['min_clearance'], 3),
                       round(r['final_distance'], 2)) for r in rows if not r['success']],
     }
@@ -79,13 +82,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--policy', action='append', choices=('demonstrator', 'model', 'lstm'),
                         help='policies to run (default: demonstrator and model; lstm = '
                              'the shipped lstm_planner.json)')
+    parser.add_argument('--unguarded', action='store_true',
+                        help='run the policies without the safety layer and the lost-ball '
+                             'search (the loop of the demonstration recipe: the "before")')
     parser.add_argument('--out', type=Path, default=RESULTS)
     args = parser.parse_args(argv)
     policies = args.policy or ['demonstrator', 'model']
     seeds = [int(s) for s in args.seeds.split(',') if s]
     first, last = (int(s) for s in args.random.split(':'))
-    jobs = [(p, s, seed) for p in policies for s in SHIPPED for seed in seeds]
-    jobs += [(p, f'random:{r}', None) for p in policies for r in range(first, last)]
+    guard = 'unguarded' if args.unguarded else 'guarded'
+    jobs = [(p, s, seed, guard) for p in policies for s in SHIPPED for seed in seeds]
+    jobs += [(p, f'random:{r}', None, guard) for p in policies for r in range(first, last)]
     start = time.perf_counter()
     with Pool(args.processes) as pool:
         results = pool.map(run_job, jobs, chunksize=1)
@@ -97,10 +104,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{policy}: shipped {s['shipped_success']}/{s['shipped_runs']} "
               f"(min clearance {clearance_text}), random "
               f"{s['random_success']}/{s['random_runs']}, collisions {s['collisions']}, "
+              f"longest travel without seeing the ball {s['max_blind_travel_m']:.2f} m, "
               f"failures {s['failures']}")
     print(f'{len(jobs)} episodes in {wall:.0f} s wall with {args.processes} processes')
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps({'seeds': seeds, 'random': [first, last],
+    args.out.write_text(json.dumps({'seeds': seeds, 'random': [first, last], 'guard': guard,
                                     'wall_seconds': wall, 'summary': summary,
                                     'episodes': results}, indent=1), encoding='utf-8')
     print(f'saved {args.out}')

@@ -1,11 +1,33 @@
+# planner node parameters: the defaults of follower_core.planner_config.PLANNER_TABLE
+# (test/core/test_planner_safety.py checks they are the same). Every one is live.
 planner:
   ros__parameters:
-    model_path: ""              # empty: share/follower_planner/models/default_planner.json
-    backend: numpy              # numpy (no torch import) or torch (MLP models only)
-    planner_kind: auto          # auto (the file's kind), mlp or lstm (refuse another kind)
-    rest_when_close: true       # section 3.2: zero twist while the circle is red, whatever the net says
-    time_step: 0.5              # s, the paper's planning period (section 5.6), 0.01..10
-    sensor_timeout: 1.0         # s, older sonar/detector data -> zero twist, 0.05..60
-    initial_x_angle: 160.0      # px, used before the ball was ever seen (image centre), 0..320
-    max_linear_speed: 1.0       # m/s, |v| limit (section 5.4), 0..10
-    max_angular_speed: 4.0      # rad/s, |omega| limit (robot.yaml max_angular_speed), 0..50
+    model_path: ""
+    backend: numpy                  # numpy | torch
+    planner_kind: auto              # auto | mlp | lstm
+    time_step: 0.5                  # s, 0.01..10
+    sensor_timeout: 1.0             # s, 0.05..60
+    initial_x_angle: 160.0          # px, 0..4096
+    frame_width: 320.0              # px, 16..4096
+    safety_enabled: true
+    rest_when_close: true
+    max_linear_speed: 1.0           # m/s, 0.01..100
+    max_angular_speed: 4.0          # rad/s, 0.01..100
+    max_reverse_speed: 0.1          # m/s, 0..10
+    max_linear_accel: 1.0           # m/s^2, 0.01..100
+    max_angular_accel: 8.0          # rad/s^2, 0.01..1000
+    stop_distance: 0.12             # m, 0..4
+    slow_distance: 0.35             # m, 0..4
+    slow_speed: 0.05                # m/s, 0..10
+    missed_echo_hold: 0.3           # s, 0..60
+    memory_time: 4.0                # s, 0..60
+    memory_range: 0.8               # m, 0..4
+    side_margin: 0.1                # m, 0..1
+    side_lookahead: 0.25            # m, 0..2
+    footprint_length: 0.15          # m, 0.01..2
+    footprint_width: 0.12           # m, 0.01..2
+    search_enabled: true
+    keep_time: 2.0                  # s, 0..60
+    turn_speed: 1.0                 # rad/s, 0..10
+    max_turn: 6.283185              # rad, 0..6.2832
+    max_blind_distance: 1.0         # m, 0..10

@@ -39,8 +39,10 @@ from follower_core.detection import BallDetector, DetectorParams
 from follower_core.kinematics import DiffDriveKinematics, limit_wheel_speeds
 from follower_core.odometry import EncoderOdometry
 from follower_core.pi_controller import VelocityPIController
-from follower_core.planner_inputs import PlannerInputs, StaleInputs
+from follower_core.planner_config import GUARDED, WATCHDOG_PERIOD, LoopSettings
+from follower_core.planning import PlanningLoop
 from follower_core.robot import RobotParams
+from follower_core.search import PHASES
 from follower_core.sim import Scenario, World, load_scenario
 
 # A policy maps the planner's feature row [left cm, right cm, x_angle px, close] to the
@@ -56,7 +58,8 @@ TIME_STEP = 0.5          # s, planner time_step (the paper's 0.5 s, section 5.6)
 
 # Episode columns recorded once per planner step.
 STEP_FIELDS = ('time', 'x', 'y', 'theta', 'ball_distance', 'collision', 'clearance',
-               'ball_visible', 'ball_seen', 'stale', 'perturbed', 'speed')
+               'ball_visible', 'ball_seen', 'stale', 'perturbed', 'speed', 'limited',
+               'search_phase')
 
 
 @dataclasses.dataclass(frozen=True)
@@ -115,6 +118,7 @@ class Episode:
     path_length: float
     duration: float
     trace: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)  # 50 Hz truth
+    max_blind_travel: float = 0.0  # m, longest true path travelled without a detection
 
     @property
     def rows(self) -> int:
@@ -174,12 +178,16 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                 record: bool = True, robot: RobotParams | None = None,
                 detector: DetectorParams | None = None, time_step: float = TIME_STEP,
                 duration: float | None = None, sensor_timeout: float = 1.0,
-                trace: bool = False) -> Episode:
+                trace: bool = False, guard: LoopSettings = GUARDED) -> Episode:
     """Drive ``policy`` through ``scenario`` with the node graph's rates (module docstring).
 
     ``seed`` seeds the world (None: the scenario's) and, offset, the execution noise. The
-    policy's output is clipped to the robot's speed limits as the planner node does; a
-    non-finite output is a stop (logged by the caller through ``Episode.steps['stale']``).
+    policy runs inside the planner node's :class:`~follower_core.planning.PlanningLoop` with
+    ``guard`` (default: the node's defaults, safety layer and lost-ball search on; the robot's
+    speed limits, ``time_step`` and ``sensor_timeout`` are taken from the arguments): stale
+    inputs, a non-finite or failing policy are a stop (``Episode.steps['stale']``), execution
+    noise goes in before the search and the safety layer, as a network's error would.
+    ``UNGUARDED`` (follower_core.planner_config) is the loop of the demonstration recipe.
     ``record=False`` skips the per-step rows (evaluation only needs the summary); ``trace``
     keeps the 50 Hz true pose and twist for plots.
     """
@@ -198,45 +206,77 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                          f'got {time_step!r}')
     sonar_every, encoder_every, control_every = (_every(SONAR_RATE), _every(ENCODER_RATE),
                                                  _every(CONTROL_RATE))
+    watchdog_every = _every(1.0 / WATCHDOG_PERIOD)
     dt_physics = 1.0 / PHYSICS_RATE
     camera_period = 1.0 / CAMERA_RATE
 
     ball_detector = BallDetector(detector or DetectorParams())
-    inputs = PlannerInputs(sensor_timeout=sensor_timeout)
+    settings = dataclasses.replace(
+        guard, time_step=float(time_step), sensor_timeout=float(sensor_timeout),
+        safety=dataclasses.replace(guard.safety, max_linear_speed=robot.max_linear_speed,
+                                   max_angular_speed=robot.max_angular_speed))
     odometry = EncoderOdometry(robot.wheel_radius, robot.wheel_separation,
                                robot.ticks_per_revolution, robot.encoder_counter_bits)
     controller = VelocityPIController(max_linear_speed=robot.max_linear_speed,
                                       max_angular_speed=robot.max_angular_speed)
     kinematics = DiffDriveKinematics(robot.wheel_radius, robot.wheel_separation)
     rng = np.random.default_rng([int(seed), 0x5EED])
+    # The limits each Range message carries (the ultrasonic node reports the scenario's).
+    sonar_limits = (scenario.sonar.min_range, scenario.sonar.max_range)
 
+    executed = {'wanted': (0.0, 0.0), 'perturbed': False, 'left': 0,
+                'command': (0.0, 0.0)}
+
+    def noisy_policy(features: np.ndarray) -> tuple[float, float]:
+        """The policy's answer with execution noise (what a learner's error would do)."""
+        wanted = tuple(float(value) for value in policy(features))
+        executed['wanted'], executed['perturbed'] = wanted, False
+        if not all(math.isfinite(value) for value in wanted):
+            return wanted
+        command = _apply_noise(wanted, execution_noise, rng)
+        if execution_noise.perturbation_probability > 0:
+            if executed['left'] == 0 and \
+                    rng.random() < execution_noise.perturbation_probability:
+                low, high = execution_noise.perturbation_steps
+                executed['left'] = int(rng.integers(low, high + 1))
+                executed['command'] = (
+                    float(rng.uniform(*execution_noise.perturbation_v)),
+                    float(rng.uniform(-1.0, 1.0) * execution_noise.perturbation_omega))
+            if executed['left'] > 0:
+                command, executed['perturbed'] = executed['command'], True
+                executed['left'] -= 1
+        return command
+
+    loop = PlanningLoop(noisy_policy, settings, sonar=scenario.sonar)
+    inputs = loop.inputs
     rows: dict[str, list] = {name: [] for name in STEP_FIELDS}
     features_rows, command_rows, policy_rows, label_rows = [], [], [], []
     trace_rows: list[tuple[float, ...]] = []
     desired = (0.0, 0.0)
-    perturbation_left = 0
-    perturbation_command = (0.0, 0.0)
     ball_seen_since_step = False
     next_frame = 0.0
     last_encoder_time: float | None = None
     path_length = 0.0
+    blind_travel = max_blind_travel = 0.0
     last_xy = world.robot_pose[:2]
     n_ticks = int(math.floor(end_time * PHYSICS_RATE + 1e-9))
 
     for tick in range(n_ticks + 1):
         now = tick * dt_physics
+        event = tick % watchdog_every == 0
         # -- sensors sample the world at `now` ------------------------------------------------
         if now >= next_frame - 1e-9:
             next_frame += camera_period
             ball = ball_detector.detect(world.render_camera())
-            if ball is not None:
-                inputs.update_ball(ball.x, now)
+            if ball is not None and inputs.update_ball(ball.x, now):
                 ball_seen_since_step = True
+                blind_travel = 0.0
             inputs.update_close(ball is not None and ball.close, now)
+            event = True
         if tick % sonar_every == 0:
-            left_m, right_m = world.sonar_ranges()
-            inputs.update_range('left', left_m, now)
-            inputs.update_range('right', right_m, now)
+            for side, value in zip(('left', 'right'), world.sonar_ranges()):
+                loop.on_range(side, value, now, *sonar_limits)
+            event = True
         if tick % encoder_every == 0:
             left_ticks, right_ticks = world.encoder_ticks()
             dt_enc = math.nan if last_encoder_time is None else now - last_encoder_time
@@ -250,36 +290,13 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
             break
         # -- planner every time_step (a ROS timer first fires one period after start) -------
         if tick > 0 and tick % planner_every == 0:
-            stale = False
-            try:
-                features = inputs.features(now)
-            except StaleInputs:
-                features, stale = None, True
-            if features is not None:
-                wanted = tuple(float(value) for value in policy(features))
-                if not all(math.isfinite(value) for value in wanted):
-                    wanted, stale = (0.0, 0.0), True
-                command = _apply_noise(wanted, execution_noise, rng)
-                perturbed = False
-                if execution_noise.perturbation_probability > 0:
-                    if perturbation_left == 0 and \
-                            rng.random() < execution_noise.perturbation_probability:
-                        low, high = execution_noise.perturbation_steps
-                        perturbation_left = int(rng.integers(low, high + 1))
-                        perturbation_command = (
-                            float(rng.uniform(*execution_noise.perturbation_v)),
-                            float(rng.uniform(-1.0, 1.0) * execution_noise.perturbation_omega))
-                    if perturbation_left > 0:
-                        command, perturbed = perturbation_command, True
-                        perturbation_left -= 1
-                desired = (float(np.clip(command[0], -robot.max_linear_speed,
-                                         robot.max_linear_speed)),
-                           float(np.clip(command[1], -robot.max_angular_speed,
-                                         robot.max_angular_speed)))
-            else:
-                wanted, desired, perturbed = (0.0, 0.0), (0.0, 0.0), False
+            decision = loop.plan(now)
+            desired = decision.command
+            stale = decision.stop_cause is not None
+            wanted = executed['wanted'] if decision.features is not None else (0.0, 0.0)
             if record:
                 truth = world.ground_truth()
+                features = decision.features
                 features_rows.append(features if features is not None else np.full(4, np.nan))
                 policy_rows.append(wanted)
                 command_rows.append(desired)
@@ -290,10 +307,16 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                         ('theta', truth.robot_pose[2]), ('ball_distance', truth.ball_distance),
                         ('collision', truth.collision), ('clearance', truth.clearance),
                         ('ball_visible', truth.ball_visible), ('ball_seen', ball_seen_since_step),
-                        ('stale', stale), ('perturbed', perturbed),
-                        ('speed', truth.robot_twist[0])):
+                        ('stale', stale), ('perturbed', executed['perturbed'] and not stale),
+                        ('speed', truth.robot_twist[0]),
+                        ('limited', bool(decision.limited)),
+                        ('search_phase', PHASES.index(decision.phase))):
                     rows[name].append(float(value))
             ball_seen_since_step = False
+        elif event:
+            decision = loop.recheck(now)      # the watchdog and the zones between steps
+            if decision is not None:
+                desired = decision.command
         # -- PI controller at 50 Hz on the odometry twist, eq. 14 -> motors -----------------
         if tick % control_every == 0:
             state = odometry.state
@@ -303,7 +326,10 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
             world.set_wheel_command(*limit_wheel_speeds(left, right, robot.max_wheel_speed))
         world.step(dt_physics)
         xy = world.robot_pose[:2]
-        path_length += math.hypot(xy[0] - last_xy[0], xy[1] - last_xy[1])
+        step_length = math.hypot(xy[0] - last_xy[0], xy[1] - last_xy[1])
+        path_length += step_length
+        blind_travel += step_length
+        max_blind_travel = max(max_blind_travel, blind_travel)
         last_xy = xy
 
     truth = world.ground_truth()
@@ -321,7 +347,8 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
         path_length=float(path_length), duration=float(world.time),
         trace={} if not trace else dict(zip(
             ('time', 'x', 'y', 'theta', 'v', 'omega', 'odom_v', 'odom_omega'),
-            np.asarray(trace_rows, dtype=np.float64).T)))
+            np.asarray(trace_rows, dtype=np.float64).T)),
+        max_blind_travel=float(max_blind_travel))
 
 
 def _apply_noise(command: tuple[float, float], noise: ExecutionNoise,
@@ -360,5 +387,6 @@ def evaluate(episode: Episode, *, rest_distance: float = 0.6, rest_steps: int = 
         'seen_fraction': float(np.mean(episode.steps['ball_seen'])),
         'path_length': episode.path_length,
         'stale_steps': int(np.sum(episode.steps['stale'])),
+        'max_blind_travel': episode.max_blind_travel,
         'success': bool(at_rest and episode.collision_count == 0),
     }

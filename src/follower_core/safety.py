@@ -1,0 +1,250 @@
+"""The safety layer between the planner networks and the motors (in the spirit of Nav2's
+collision_monitor): no network output can drive past it.
+
+Applied to every command after the network (and after the lost-ball search), in this order:
+
+1. a command that is not a finite number is a stop;
+2. rest: zero twist while the ball is close (section 3.2's red circle; ``rest_when_close``);
+3. speed limit: |v| <= ``max_linear_speed``, |omega| <= ``max_angular_speed``; reverse (no
+   sonar looks backwards) at most ``max_reverse_speed``;
+4. acceleration limit: |v| and |omega| grow by at most ``max_linear_accel`` and
+   ``max_angular_accel`` per second of ``dt`` (slowing down is never limited);
+5. zones from the two sonars' ranges (REP 117): at or below ``stop_distance`` on either side,
+   or a reading of -inf (closer than the sensor's minimum), no forward motion (turning in
+   place stays allowed so the planner can turn away); between ``stop_distance`` and
+   ``slow_distance`` the forward speed limit ramps linearly from ``slow_speed`` up to the speed
+   limit; a side whose echo has been missing (NaN) for longer than ``missed_echo_hold`` s
+   caps the forward speed at ``slow_speed`` (a missed echo may hide an obstacle) until a
+   valid reading comes back or the input goes stale (then the caller stops the robot);
+6. side zones from remembered echoes: the two 15-degree cones see only ahead, and a robot
+   that has turned past an obstacle's end would swing its side into it once the end has left
+   the cones (the 5-12 mm passes of environment 2 and the glass pane). Every echo nearer than
+   ``memory_range`` is remembered for ``memory_time`` s as three points (the cone's axis and
+   edges at that range) in a frame dead-reckoned from the commands (:class:`EchoMemory`); a
+   remembered point beside or just ahead of the footprint (within ``side_margin`` of its
+   side, up to ``side_lookahead`` ahead of it) forbids turning towards its side (omega is
+   cut to zero, forward motion stays allowed); points on both sides allow only the turn
+   towards the side whose point is farther off.
+
+:meth:`SafetyLayer.zone_limit` alone (step 5) is what a fresh sonar reading re-applies to the
+command in force, so a stop does not wait for the next planning step. Pure computation: the
+caller passes ``dt`` and the sonar view, nothing reads a clock.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from follower_core.planner_inputs import SIDES, PlannerInputs
+from follower_core.sim.sonar import SonarConfig
+from follower_core.robot import RobotParams
+
+
+@dataclasses.dataclass(frozen=True)
+class SafetyParams:
+    """Limits of the safety layer (module docstring); SI units, sonar ranges in metres."""
+
+    safety_enabled: bool = True
+    rest_when_close: bool = True
+    max_linear_speed: float = RobotParams.max_linear_speed     # m/s (section 5.4)
+    max_angular_speed: float = RobotParams.max_angular_speed   # rad/s (robot.yaml)
+    max_reverse_speed: float = 0.1       # m/s, no sonar looks backwards
+    max_linear_accel: float = 1.0        # m/s^2, growth of |v|
+    max_angular_accel: float = 8.0       # rad/s^2, growth of |omega|
+    stop_distance: float = 0.12          # m of sonar range: no forward motion at or below
+    slow_distance: float = 0.35          # m: forward speed ramps down below this
+    slow_speed: float = 0.05             # m/s allowed at the stop zone's edge
+    missed_echo_hold: float = 0.3        # s a NaN keeps the last range before the slow cap
+    memory_time: float = 4.0             # s an echo is remembered for the side zones
+    memory_range: float = 0.8            # m, only echoes nearer than this are remembered
+    side_margin: float = 0.10            # m beside the footprint's side
+    side_lookahead: float = 0.25         # m ahead of the footprint's front
+    footprint_length: float = 0.15       # m along x, centred on the axle (the sim's robot)
+    footprint_width: float = 0.12        # m along y
+
+    def __post_init__(self) -> None:
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if field.type == 'bool' or isinstance(value, bool):
+                continue
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f'safety parameter {field.name} must be a finite number >= 0, '
+                                 f'got {value!r}')
+        error = check_zones(self.stop_distance, self.slow_distance)
+        if error is not None:
+            raise ValueError(error)
+
+
+def check_zones(stop_distance: float, slow_distance: float) -> str | None:
+    """The reason a stop/slow zone pair is invalid, or None."""
+    if not stop_distance < slow_distance:
+        return (f'stop_distance ({stop_distance} m) must be below slow_distance '
+                f'({slow_distance} m)')
+    return None
+
+
+@dataclasses.dataclass(frozen=True)
+class SonarView:
+    """What the zones need from the two sonars at one moment."""
+
+    range_m: tuple[float | None, float | None]     # last valid range (None: none yet)
+    too_close: tuple[bool, bool]                   # -inf / at the minimum range
+    missed_for: tuple[float, float]                # s of missed echoes (0: echo now)
+    close: bool = False                            # the ball's red circle
+
+
+def sonar_view(inputs: PlannerInputs, now: float) -> SonarView:
+    """The view of :class:`PlannerInputs` at ``now``."""
+    missed = []
+    for side in SIDES:
+        since = inputs.missed_echo_since(side)
+        missed.append(0.0 if since is None else max(0.0, now - since))
+    return SonarView(range_m=tuple(inputs.range_m(side) for side in SIDES),
+                     too_close=tuple(inputs.too_close(side) for side in SIDES),
+                     missed_for=tuple(missed), close=inputs.close)
+
+
+class EchoMemory:
+    """Recent sonar echoes as points in a frame dead-reckoned from the commanded twist."""
+
+    def __init__(self, sonar: SonarConfig | None = None) -> None:
+        self.sonar = sonar or SonarConfig()
+        self.pose = (0.0, 0.0, 0.0)          # x, y, theta of base_link in the memory frame
+        self.points: list[tuple[float, float, float]] = []   # (x, y, stamp)
+
+    def clear(self) -> None:
+        """Forget every echo."""
+        self.points = []
+
+    def advance(self, command: tuple[float, float], dt: float) -> None:
+        """Dead-reckon the pose over ``dt`` s of ``command`` (v, omega)."""
+        v, omega = command
+        x, y, theta = self.pose
+        if dt <= 0:
+            return
+        heading = theta + 0.5 * omega * dt
+        self.pose = (x + v * dt * math.cos(heading), y + v * dt * math.sin(heading),
+                     theta + omega * dt)
+
+    def add(self, side: str, range_m: float, stamp: float, max_range: float) -> None:
+        """Remember an echo of ``side`` (axis and cone edges) if nearer than ``max_range``."""
+        if not (math.isfinite(range_m) and range_m < max_range):
+            return
+        mount = self.sonar.left_mount if side == 'left' else self.sonar.right_mount
+        x, y, theta = self.pose
+        c, s = math.cos(theta), math.sin(theta)
+        sx, sy = x + c * mount[0] - s * mount[1], y + s * mount[0] + c * mount[1]
+        half = 0.5 * self.sonar.field_of_view
+        for offset in (-half, 0.0, half):
+            angle = theta + mount[2] + offset
+            self.points.append((sx + range_m * math.cos(angle),
+                                sy + range_m * math.sin(angle), stamp))
+
+    def forget(self, now: float, memory_time: float) -> None:
+        """Drop echoes older than ``memory_time``."""
+        if self.points and now - self.points[0][2] > memory_time:
+            self.points = [p for p in self.points if now - p[2] <= memory_time]
+
+    def local(self) -> list[tuple[float, float]]:
+        """The remembered points in base_link (x forward, y left)."""
+        x, y, theta = self.pose
+        c, s = math.cos(theta), math.sin(theta)
+        return [(c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y))
+                for px, py, _ in self.points]
+
+
+def _towards(target: float, previous: float, step: float) -> float:
+    """``target`` with its magnitude grown from ``previous`` by at most ``step``."""
+    if target * previous < 0.0:
+        previous = 0.0                  # reversing: brake at once, then accelerate
+    if abs(target) <= abs(previous):
+        return target                   # slowing down is never limited
+    return math.copysign(min(abs(target), abs(previous) + step), target)
+
+
+class SafetyLayer:
+    """Filters commands; keeps the last output for the acceleration limit."""
+
+    def __init__(self, params: SafetyParams | None = None,
+                 sonar: SonarConfig | None = None) -> None:
+        self.params = params or SafetyParams()
+        self.last = (0.0, 0.0)
+        self.memory = EchoMemory(sonar)
+        self.reason = ''                # why the last command was changed ('' if it was not)
+
+    def reset(self) -> None:
+        """The robot is at rest (after a stop): accelerate from zero."""
+        self.last = (0.0, 0.0)
+
+    def forward_limit(self, view: SonarView) -> tuple[float, str]:
+        """The largest forward speed the zones allow, with the reason when it is limited."""
+        params = self.params
+        limit, reason = params.max_linear_speed, ''
+        span = params.slow_distance - params.stop_distance
+        for index, side in enumerate(SIDES):
+            distance = view.range_m[index]
+            if view.too_close[index] or distance is None or distance <= params.stop_distance:
+                return 0.0, f'{side} sonar in the stop zone'
+            if distance < params.slow_distance:
+                ramp = params.slow_speed + (params.max_linear_speed - params.slow_speed) \
+                    * (distance - params.stop_distance) / span
+                if ramp < limit:
+                    limit, reason = ramp, f'{side} sonar in the slow-down zone'
+            if view.missed_for[index] > params.missed_echo_hold and params.slow_speed < limit:
+                limit, reason = params.slow_speed, f'{side} sonar echo missing'
+        return limit, reason
+
+    def zone_limit(self, command: tuple[float, float], view: SonarView) -> tuple[float, float]:
+        """Step 5 alone (and the rest rule): re-applied to the command in force on every
+        sonar reading."""
+        v, omega = command
+        params = self.params
+        if params.rest_when_close and view.close:
+            self.reason = 'ball close: rest'
+            return 0.0, 0.0
+        if not params.safety_enabled:
+            return v, omega
+        limit, reason = self.forward_limit(view)
+        if v > limit:
+            self.reason = reason
+            v = limit
+        allowed = self.turn_allowed()
+        if omega > 0 and not allowed[0] or omega < 0 and not allowed[1]:
+            self.reason = 'remembered obstacle beside the robot: no turn towards it'
+            omega = 0.0
+        return v, omega
+
+    def turn_allowed(self) -> tuple[bool, bool]:
+        """(left, right): may the robot turn towards that side (step 6)?"""
+        params = self.params
+        half_length, half_width = 0.5 * params.footprint_length, 0.5 * params.footprint_width
+        nearest = {1.0: math.inf, -1.0: math.inf}     # lateral offset of the nearest point
+        for x, y in self.memory.local():
+            if -half_length <= x <= half_length + params.side_lookahead \
+                    and abs(y) <= half_width + params.side_margin:
+                side = 1.0 if y >= 0 else -1.0
+                nearest[side] = min(nearest[side], abs(y))
+        left, right = math.isinf(nearest[1.0]), math.isinf(nearest[-1.0])
+        if not left and not right:
+            left, right = nearest[1.0] > nearest[-1.0], nearest[-1.0] > nearest[1.0]
+        return left, right
+
+    def filter(self, command: tuple[float, float], view: SonarView,
+               dt: float) -> tuple[float, float]:
+        """The safe version of ``command`` for the next ``dt`` s (steps 1-5)."""
+        params = self.params
+        self.reason = ''
+        v, omega = (float(value) for value in command)
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            self.reason = f'command not finite (v={v}, omega={omega})'
+            v, omega = 0.0, 0.0
+        v = min(max(v, -params.max_linear_speed), params.max_linear_speed)
+        omega = min(max(omega, -params.max_angular_speed), params.max_angular_speed)
+        if params.safety_enabled:
+            v = max(v, -params.max_reverse_speed)
+            dt = max(0.0, float(dt))
+            v = _towards(v, self.last[0], params.max_linear_accel * dt)
+            omega = _towards(omega, self.last[1], params.max_angular_accel * dt)
+        v, omega = self.zone_limit((v, omega), view)
+        self.last = (v, omega)
+        return v, omega
