@@ -28,6 +28,7 @@ from follower_core.closed_loop import (DEMONSTRATION_NOISE, NO_NOISE, ExecutionN
 from follower_core.datasets import (Dataset, DatasetWriter, concatenate, coverage_rows,
                                     episode_rows)
 from follower_core.demonstrator import DemonstratorParams
+from follower_core.planner_config import UNGUARDED
 from follower_core.robot import RobotParams
 from follower_core.sim import load_scenario, random_scenario
 
@@ -93,7 +94,8 @@ def collect(config: GenerationConfig, writer: DatasetWriter, target_rows: int, d
                 episode_seed = scenario.seed
             policy = policy_factory(np.random.default_rng([config.seed, index, 11]))
             episode = run_episode(scenario, policy, seed=episode_seed, labeler=labeler,
-                                  execution_noise=noise, robot=robot)
+                                  execution_noise=noise, robot=robot,
+                                  guard=UNGUARDED)   # the recipe's loop (docs/learning.md)
             X, y = episode_rows(episode)
             writer.add(X, y, scenario=scenario.name, seed=episode_seed, round=dagger_round,
                        driver=driver, collisions=episode.collision_count)

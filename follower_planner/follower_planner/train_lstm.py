@@ -40,13 +40,15 @@ def closed_loop_episodes(count: int, seed: int, cache: Path | None = None) -> li
             return [Episode(data[f'X{i}'], data[f'Y{i}'], names[i]) for i in range(count)]
     from follower_core.closed_loop import (DEMONSTRATION_NOISE, demonstrator_policy,
                                            run_episode)
+    from follower_core.planner_config import UNGUARDED
     from follower_core.sim import random_scenario
     episodes = []
     for index in range(count):
         scenario_seed = seed * 1000 + index
         scenario = random_scenario(scenario_seed, n_obstacles=1 + index % 4)
         run = run_episode(scenario, demonstrator_policy(), seed=scenario_seed,
-                          labeler=demonstrator_policy(), execution_noise=DEMONSTRATION_NOISE)
+                          labeler=demonstrator_policy(), execution_noise=DEMONSTRATION_NOISE,
+                          guard=UNGUARDED)           # the recipe's loop (docs/learning.md)
         keep = np.all(np.isfinite(run.features), axis=1)     # stale steps have no inputs
         if keep.sum() >= 2:
             episodes.append(Episode(run.features[keep], run.labels[keep],

@@ -7,6 +7,7 @@ import pytest
 
 from follower_core.closed_loop import (ExecutionNoise, demonstrator_policy, evaluate,
                                        model_policy, run_episode)
+from follower_core.planner_config import UNGUARDED
 from follower_core.planner_model import PlannerModel
 from follower_core.sim import parse_scenario
 
@@ -25,7 +26,8 @@ def corridor(duration=4.0, wall_x=1.0):
 
 
 def test_planner_runs_every_time_step_and_the_robot_follows_its_command():
-    episode = run_episode(corridor(duration=3.0, wall_x=3.0), lambda f: (0.2, 0.0))
+    episode = run_episode(corridor(duration=3.0, wall_x=3.0), lambda f: (0.2, 0.0),
+                          guard=UNGUARDED)
     assert episode.rows == 5                                  # t = 0.5, 1.0, ..., 2.5 s
     np.testing.assert_allclose(episode.steps['time'], [0.5, 1.0, 1.5, 2.0, 2.5])
     assert np.all(np.isfinite(episode.features))
@@ -35,12 +37,15 @@ def test_planner_runs_every_time_step_and_the_robot_follows_its_command():
 
 
 def test_turning_command_turns_counter_clockwise():
-    episode = run_episode(corridor(duration=3.0, wall_x=3.0), lambda f: (0.0, 1.0))
+    episode = run_episode(corridor(duration=3.0, wall_x=3.0), lambda f: (0.0, 1.0),
+                          guard=UNGUARDED)
     assert episode.steps['theta'][-1] > 1.2                   # REP 103: omega > 0 is CCW
 
 
 def test_driving_into_a_wall_is_a_collision_and_not_a_success():
-    episode = run_episode(corridor(duration=6.0, wall_x=0.6), lambda f: (0.3, 0.0))
+    # Without the safety layer (the recipe's loop): nothing stops a policy driving into it.
+    episode = run_episode(corridor(duration=6.0, wall_x=0.6), lambda f: (0.3, 0.0),
+                          guard=UNGUARDED)
     result = evaluate(episode)
     assert result['collisions'] >= 1
     assert result['min_clearance'] < 1e-3

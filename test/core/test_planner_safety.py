@@ -1,0 +1,235 @@
+"""The planner's input ranges, safety layer, lost-ball search, planning loop and parameter table
+(follower_core.planner_inputs, .safety, .search, .planning, .planner_config), ROS-free."""
+import dataclasses
+import math
+from pathlib import Path
+
+import pytest
+import yaml
+
+from follower_core.closed_loop import evaluate, run_episode
+from follower_core.detection import DetectorParams
+from follower_core.parameters import defaults, validate
+from follower_core.planner_config import (GUARDED, PLANNER_TABLE, UNGUARDED,
+                                          check_planner_values, loop_settings)
+from follower_core.planner_inputs import PlannerInputs
+from follower_core.planning import PlanningLoop
+from follower_core.robot import ROBOT_TABLE
+from follower_core.safety import SafetyLayer, SafetyParams, SonarView
+from follower_core.search import BallSearch, SearchParams
+from follower_core.sim import parse_scenario
+from follower_core.sim.robot_model import RobotModelConfig
+
+ROOT = Path(__file__).resolve().parents[2]
+PLANNER_YAML = ROOT / 'follower_planner' / 'config' / 'planner.yaml'
+
+
+def view(left=4.0, right=4.0, too_close=(False, False), missed=(0.0, 0.0), close=False):
+    return SonarView(range_m=(left, right), too_close=too_close, missed_for=missed,
+                     close=close)
+
+
+# -- input ranges ---------------------------------------------------------------------------
+@pytest.mark.parametrize('x_angle', [-50.0, 1000.0, 1e9, math.nan, math.inf])
+def test_detections_outside_the_frame_or_nan_are_dropped(x_angle):
+    inputs = PlannerInputs(frame_width=320.0)
+    assert inputs.update_ball(250.0, 0.0)
+    assert not inputs.update_ball(x_angle, 0.1)
+    assert inputs.x_angle == 250.0 and inputs.ball_seen_stamp == 0.0
+    assert inputs.update_ball(320.0, 0.2) and inputs.update_ball(0.0, 0.3)   # edges are in
+
+
+def test_sonar_limits_come_from_the_reading():
+    inputs = PlannerInputs()
+    inputs.update_range('left', 0.5, 0.0, min_range=0.05, max_range=0.4)    # beyond max
+    inputs.update_range('right', -math.inf, 0.0, min_range=0.05, max_range=0.4)
+    inputs.update_close(False, 0.0)
+    assert list(inputs.features(0.1)[:2]) == pytest.approx([40.0, 5.0])
+    assert inputs.too_close('right') and not inputs.too_close('left')
+    inputs.update_range('left', math.inf, 0.2, min_range=0.05, max_range=0.4)
+    assert inputs.range_m('left') == pytest.approx(0.4)
+    # Limits that make no sense: the reading is dropped, the last one kept.
+    for low, high in ((0.5, 0.1), (math.nan, 4.0), (-1.0, 4.0), (0.02, math.inf)):
+        assert not inputs.update_range('left', 1.0, 0.3, min_range=low, max_range=high)
+    assert inputs.range_m('left') == pytest.approx(0.4) and inputs.range_stamp('left') == 0.2
+
+
+def test_missed_echoes_are_counted_from_the_first_nan():
+    inputs = PlannerInputs()
+    inputs.update_range('left', 1.0, 0.0)
+    inputs.update_range('left', math.nan, 0.1)
+    inputs.update_range('left', math.nan, 0.2)
+    assert inputs.missed_echo_since('left') == 0.1 and inputs.range_m('left') == 1.0
+    inputs.update_range('left', 0.9, 0.3)
+    assert inputs.missed_echo_since('left') is None
+
+
+# -- safety layer ---------------------------------------------------------------------------
+def test_stop_zone_and_minus_inf_forbid_forward_motion_but_not_turning():
+    layer = SafetyLayer()
+    assert layer.zone_limit((0.3, -0.5), view(left=0.10)) == (0.0, -0.5)
+    assert 'stop zone' in layer.reason
+    assert layer.zone_limit((0.3, 0.5), view(too_close=(False, True)))[0] == 0.0
+    assert layer.zone_limit((0.3, 0.5), view(left=None))[0] == 0.0       # no reading yet
+
+
+def test_slow_zone_ramps_down_and_a_missing_echo_caps_the_speed():
+    params = SafetyParams()
+    layer = SafetyLayer(params)
+    middle = 0.5 * (params.stop_distance + params.slow_distance)
+    expected = params.slow_speed + 0.5 * (params.max_linear_speed - params.slow_speed)
+    assert layer.zone_limit((1.0, 0.0), view(right=middle))[0] == pytest.approx(expected)
+    assert layer.zone_limit((0.2, 0.0), view(right=params.slow_distance + 0.01)) == (0.2, 0.0)
+    held = layer.zone_limit((0.2, 0.0), view(missed=(params.missed_echo_hold / 2, 0.0)))
+    assert held == (0.2, 0.0)
+    capped = layer.zone_limit((0.2, 0.0), view(missed=(params.missed_echo_hold + 0.1, 0.0)))
+    assert capped == (params.slow_speed, 0.0)
+
+
+def test_speed_reverse_and_acceleration_limits_and_braking_is_immediate():
+    layer = SafetyLayer(SafetyParams(max_linear_speed=0.5, max_linear_accel=0.2,
+                                     max_angular_accel=1.0, max_reverse_speed=0.05))
+    assert layer.filter((2.0, 3.0), view(), dt=0.5) == pytest.approx((0.1, 0.5))
+    assert layer.filter((2.0, 3.0), view(), dt=0.5) == pytest.approx((0.2, 1.0))
+    assert layer.filter((0.0, 0.0), view(), dt=0.5) == (0.0, 0.0)           # brake at once
+    layer.filter((0.5, 0.0), view(), dt=10.0)
+    assert layer.filter((-1.0, 0.0), view(), dt=10.0)[0] == pytest.approx(-0.05)
+
+
+def test_no_network_output_gets_past_the_layer():
+    layer = SafetyLayer()
+    assert layer.filter((math.nan, 1.0), view(), dt=0.5) == (0.0, 0.0)
+    assert layer.filter((1e9, -1e9), view(left=0.05), dt=0.5) == (0.0, -4.0)
+    assert layer.filter((0.3, 0.4), view(close=True), dt=0.5) == (0.0, 0.0)     # rest
+    off = SafetyLayer(SafetyParams(safety_enabled=False, rest_when_close=False))
+    assert off.filter((1e9, 0.0), view(left=0.05), dt=0.5) == (1.0, 0.0)   # speed limit only
+
+
+def test_a_remembered_echo_beside_the_robot_forbids_turning_towards_it():
+    layer = SafetyLayer()
+    layer.memory.add('right', 0.3, 0.0, max_range=0.8)    # an obstacle 0.36 m ahead, right
+    assert layer.zone_limit((0.2, -0.5), view())[1] == -0.5        # still far ahead
+    layer.memory.advance((0.2, 0.0), 1.0)                          # drive 0.2 m past the cone
+    assert layer.zone_limit((0.2, -0.5), view()) == (0.2, 0.0)
+    assert 'remembered obstacle' in layer.reason
+    assert layer.zone_limit((0.2, 0.5), view()) == (0.2, 0.5)     # turning away is fine
+    layer.memory.forget(10.0, layer.params.memory_time)
+    assert layer.zone_limit((0.2, -0.5), view()) == (0.2, -0.5)
+
+
+# -- lost-ball search -----------------------------------------------------------------------
+def run_search(search, seen_until, x_angle, steps, dt=0.5, command=(0.2, 0.3)):
+    out = []
+    for k in range(1, steps + 1):
+        now = k * dt
+        out.append((search.step(command, min(now, seen_until), x_angle, now, dt),
+                    search.phase))
+    return out
+
+
+def test_search_keeps_then_turns_towards_the_last_side_at_most_once_then_waits():
+    params = SearchParams(keep_time=1.0, turn_speed=1.0, max_turn=math.pi)
+    out = run_search(BallSearch(params), seen_until=1.0, x_angle=300.0, steps=20)
+    phases = [phase for _, phase in out]
+    assert phases[:2] == ['track', 'track'] and 'keep' in phases
+    turning = [command for command, phase in out if phase == 'turn']
+    assert turning and all(v == 0.0 and omega < 0 for v, omega in turning)   # right: CW
+    assert sum(abs(omega) * 0.5 for _, omega in turning) == pytest.approx(math.pi)
+    assert out[-1] == ((0.0, 0.0), 'wait')
+    left = run_search(BallSearch(params), seen_until=1.0, x_angle=10.0, steps=6)
+    assert [c for c, p in left if p == 'turn'][0][1] > 0                  # left: CCW
+
+
+def test_search_never_drives_more_than_the_blind_distance_and_resets_when_seen():
+    search = BallSearch(SearchParams(keep_time=100.0, max_blind_distance=1.0))
+    out = run_search(search, seen_until=0.5, x_angle=160.0, steps=40, command=(0.3, 0.0))
+    assert sum(command[0] * 0.5 for command, _ in out) <= 1.0 + 1e-9
+    assert out[-1][1] == 'wait'
+    assert search.step((0.3, 0.0), 20.4, 160.0, 20.5, 0.5) == (0.3, 0.0)     # seen again
+    assert search.phase == 'track' and search.blind_distance == 0.0
+
+
+# -- planning loop --------------------------------------------------------------------------
+def feed(loop, now, left=4.0, right=4.0, x_angle=160.0, close=False):
+    loop.on_range('left', left, now, 0.02, 4.0)
+    loop.on_range('right', right, now, 0.02, 4.0)
+    loop.inputs.update_ball(x_angle, now)
+    loop.inputs.update_close(close, now)
+
+
+def test_watchdog_stops_within_the_timeout_of_the_last_reading():
+    loop = PlanningLoop(lambda f: (0.2, 0.0))
+    feed(loop, 0.0)
+    assert loop.plan(0.5).command[0] > 0.0
+    assert loop.recheck(0.5 + 0.49) is None             # last input 0.0 + timeout 1.0
+    feed(loop, 0.0)                                     # (nothing new after t = 0)
+    decision = loop.recheck(1.0 + 0.02)
+    assert decision is not None and decision.command == (0.0, 0.0)
+    assert 'stale inputs' in decision.stop_cause and loop.recheck(1.05) is None
+
+
+def test_a_sonar_reading_in_the_stop_zone_stops_at_once():
+    loop = PlanningLoop(lambda f: (0.2, 0.0))
+    feed(loop, 0.0)
+    assert loop.plan(0.5).command[0] > 0.0
+    loop.on_range('left', -math.inf, 0.6, 0.02, 4.0)
+    decision = loop.recheck(0.6)
+    assert decision is not None and decision.command[0] == 0.0
+
+
+def test_failing_model_is_a_stop_and_resets_the_policy():
+    resets = []
+
+    def broken(features):
+        raise ValueError('weights are NaN')
+    loop = PlanningLoop(broken, reset=lambda: resets.append(1))
+    feed(loop, 0.0)
+    decision = loop.plan(0.5)
+    assert decision.command == (0.0, 0.0) and 'model error' in decision.stop_cause and resets
+
+
+# -- closed loop with the guard -------------------------------------------------------------
+def room(wall_x, duration):
+    return parse_scenario({'name': 'wall', 'duration': duration, 'seed': 0,
+                           'world': {'x_min': -0.5, 'x_max': wall_x, 'y_min': -1.0,
+                                     'y_max': 1.0}}, 'test')
+
+
+def test_guarded_loop_stops_short_of_a_wall_the_unguarded_one_hits():
+    blind = evaluate(run_episode(room(0.6, 6.0), lambda f: (0.3, 0.0), guard=UNGUARDED))
+    assert blind['collisions'] >= 1
+    search_off = dataclasses.replace(GUARDED, search=SearchParams(search_enabled=False))
+    safe = evaluate(run_episode(room(0.6, 6.0), lambda f: (0.3, 0.0), guard=search_off))
+    assert safe['collisions'] == 0 and safe['min_clearance'] >= 0.05
+
+
+def test_guarded_loop_without_a_ball_travels_at_most_one_metre():
+    episode = run_episode(room(3.0, 12.0), lambda f: (0.3, 0.0))
+    assert episode.max_blind_travel <= 1.0
+    assert episode.steps['search_phase'][-1] == 3.0          # waiting
+    free = run_episode(room(3.0, 12.0), lambda f: (0.3, 0.0), guard=UNGUARDED)
+    assert free.max_blind_travel > 1.5
+
+
+# -- parameter table ------------------------------------------------------------------------
+def test_planner_yaml_holds_the_table_defaults():
+    data = yaml.safe_load(PLANNER_YAML.read_text(encoding='utf-8'))['planner']['ros__parameters']
+    table_defaults = defaults(PLANNER_TABLE)
+    assert set(data) == set(table_defaults)
+    for name, value in table_defaults.items():
+        assert data[name] == pytest.approx(value, rel=1e-6) if isinstance(value, float) \
+            else data[name] == value, name
+
+
+def test_table_defaults_come_from_the_code_that_uses_them():
+    values = defaults(PLANNER_TABLE)
+    assert loop_settings(values) == dataclasses.replace(GUARDED)
+    assert values['frame_width'] == DetectorParams().frame_width
+    assert values['initial_x_angle'] == DetectorParams().frame_width / 2
+    assert values['max_linear_speed'] == defaults(ROBOT_TABLE)['max_linear_speed']
+    robot = RobotModelConfig()
+    assert (values['footprint_length'], values['footprint_width']) == \
+        (robot.footprint_length, robot.footprint_width)
+    assert validate(PLANNER_TABLE, {'backend': 'cuda', 'planner_kind': 'banana'})
+    assert check_planner_values({**values, 'stop_distance': 0.5}) is not None
+    assert check_planner_values({**values, 'initial_x_angle': 400.0}) is not None
