@@ -24,7 +24,8 @@ Applied to every command after the network (and after the lost-ball search), in 
    remembered point beside or just ahead of the footprint (within ``side_margin`` of its
    side, up to ``side_lookahead`` ahead of it) forbids turning towards its side (omega is
    cut to zero, forward motion stays allowed); points on both sides allow only the turn
-   towards the side whose point is farther off.
+   towards the side whose point is farther off (points straight ahead of the footprint are
+   left to the front zones).
 
 :meth:`SafetyLayer.zone_limit` alone (step 5) is what a fresh sonar reading re-applies to the
 command in force, so a stop does not wait for the next planning step. Pure computation: the
@@ -220,13 +221,16 @@ class SafetyLayer:
         half_length, half_width = 0.5 * params.footprint_length, 0.5 * params.footprint_width
         nearest = {1.0: math.inf, -1.0: math.inf}     # lateral offset of the nearest point
         for x, y in self.memory.local():
-            if -half_length <= x <= half_length + params.side_lookahead \
+            # Points straight ahead of the footprint are the front zones' (steps 5): turning
+            # away from them is what the robot should do.
+            ahead = x > half_length and abs(y) <= half_width
+            if -half_length <= x <= half_length + params.side_lookahead and not ahead \
                     and abs(y) <= half_width + params.side_margin:
                 side = 1.0 if y >= 0 else -1.0
                 nearest[side] = min(nearest[side], abs(y))
         left, right = math.isinf(nearest[1.0]), math.isinf(nearest[-1.0])
-        if not left and not right:
-            left, right = nearest[1.0] > nearest[-1.0], nearest[-1.0] > nearest[1.0]
+        if not left and not right:       # both sides: towards the farther one (ties: both)
+            left, right = nearest[1.0] >= nearest[-1.0], nearest[-1.0] >= nearest[1.0]
         return left, right
 
     def filter(self, command: tuple[float, float], view: SonarView,

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import math
 import time
 from pathlib import Path
 
@@ -183,3 +184,147 @@ def test_lstm_model_steers_to_the_ball_stops_when_close_and_kind_is_checked(
     wrong = start_planner(ros, model_path=str(LSTM_MODEL), planner_kind='mlp')
     assert wrong.wait(timeout=20) == 1
     assert "holds a 'lstm' model, but a 'mlp' model was asked for" in wrong.output()
+
+
+# -- issue 8: parameters through SetParameters, input ranges, safety layer, search ----------
+def _moving(cmd) -> bool:
+    return bool(cmd) and cmd[-1].linear.x > 0.05
+
+
+def test_speed_limit_time_step_and_bad_values_set_through_the_service(ros: RosHarness,
+                                                                      tmp_path) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    start_planner(ros)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    assert inputs.drive_until(lambda: _moving(cmd), x_angle=160.0), ros.process_outputs()
+    (ok,) = ros.set_parameters('/planner', {'max_linear_speed': 0.05})
+    assert ok.successful, ok.reason
+    count = len(cmd)
+    inputs.drive(1.0, x_angle=160.0)
+    assert len(cmd) > count + 2 and all(abs(m.linear.x) <= 0.05 for m in cmd[count:])
+    assert cmd[-1].linear.x > 0.0
+    # time_step 0.2 s -> 1.0 s: the planning timer is recreated, the period changes.
+    count = len(cmd)
+    inputs.drive(2.0, x_angle=160.0)
+    fast = len(cmd) - count
+    (ok,) = ros.set_parameters('/planner', {'time_step': 1.0})
+    assert ok.successful, ok.reason
+    inputs.drive(0.5, x_angle=160.0)
+    count = len(cmd)
+    inputs.drive(2.0, x_angle=160.0)
+    slow = len(cmd) - count
+    assert fast >= 6 and slow <= 3, (fast, slow)
+    # Bad values are refused with the reason, and the planner keeps running.
+    (bad,) = ros.set_parameters('/planner', {'backend': 'cuda'})
+    assert not bad.successful and 'one of numpy, torch' in bad.reason
+    (bad,) = ros.set_parameters('/planner', {'planner_kind': 'banana'})
+    assert not bad.successful and 'one of auto, mlp, lstm' in bad.reason
+    (bad,) = ros.set_parameters('/planner', {'planner_kind': 'lstm'})
+    assert not bad.successful and "holds a 'mlp' model" in bad.reason
+    broken = tmp_path / 'broken.json'
+    broken.write_text('{"format": "follower_planner_model"')
+    (bad,) = ros.set_parameters('/planner', {'model_path': str(broken)})
+    assert not bad.successful and 'cannot use the planner model' in bad.reason
+    (bad,) = ros.set_parameters('/planner', {'stop_distance': 0.5})
+    assert not bad.successful and 'slow_distance' in bad.reason
+    # A good model file is loaded live: the LSTM, asked for by kind.
+    results = ros.set_parameters('/planner', {'model_path': str(LSTM_MODEL),
+                                              'planner_kind': 'lstm', 'time_step': 0.5})
+    assert all(r.successful for r in results), [r.reason for r in results]
+    count = len(cmd)
+    assert inputs.drive_until(lambda: len(cmd) > count + 2 and cmd[-1].linear.x > 0.0,
+                              x_angle=160.0), ros.process_outputs()
+
+
+def test_detections_outside_the_frame_or_nan_are_dropped(ros: RosHarness) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    planner = start_planner(ros, keep_time=30.0)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    for seen, bogus, sign in ((290.0, (-50.0, math.nan), -1.0),
+                              (30.0, (1000.0, 1e9), 1.0)):
+        assert inputs.drive_until(lambda: bool(cmd) and sign * cmd[-1].angular.z > 0.3,
+                                  x_angle=seen), ros.process_outputs()
+        count = len(cmd)
+        for value in bogus:
+            inputs.drive(0.6, x_angle=value)
+        assert len(cmd) > count + 3
+        # Used, -50 would turn left and 1000/1e9 right (1e9: at the 4 rad/s limit).
+        assert all(sign * m.angular.z > 0.0 for m in cmd[count:]), \
+            [m.angular.z for m in cmd[count:]]
+    assert 'dropping a detection with x_angle' in planner.output()
+
+
+def test_silent_sonars_stop_within_sensor_timeout_plus_50_ms_of_sim_time(
+        ros: RosHarness) -> None:
+    """Sim time (/clock from the test): the planning step is 2 s, the sonars stop 0.2 s after
+    one; only a fast watchdog stops the robot 0.3 s (sensor_timeout) after the last range."""
+    from rosgraph_msgs.msg import Clock
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    clock = ros.publisher('/clock', Clock)
+    start_planner(ros, time_step=2.0, sensor_timeout=0.3, use_sim_time=True)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_subscribers(clock)
+    ros.wait_for_publishers('/cmd_vel')
+    now = [10.0]
+
+    def tick(sonar: bool = True) -> None:
+        now[0] = round(now[0] + 0.01, 3)
+        message = Clock()
+        message.clock.sec, frac = int(now[0]), now[0] - int(now[0])
+        message.clock.nanosec = int(round(frac * 1e9))
+        clock.publish(message)
+        ros.spin_for(0.03)                  # let the planner take the clock in
+        inputs.send(x_angle=160.0, sonar=sonar)
+        ros.spin_for(0.03)
+
+    end = time.monotonic() + 60.0
+    while not _moving(cmd):
+        assert time.monotonic() < end, ros.process_outputs()
+        tick()
+    for _ in range(20):                     # 0.2 s after the planning step
+        tick()
+    last_sonar = now[0]
+    count = len(cmd)
+    while not (len(cmd) > count and cmd[-1].linear.x == 0.0 and cmd[-1].angular.z == 0.0):
+        assert now[0] - last_sonar < 1.5, 'no stop before the next planning step'
+        tick(sonar=False)
+    assert now[0] - last_sonar <= 0.3 + 0.05, now[0] - last_sonar
+
+
+@pytest.mark.parametrize('left_m', [float('-inf'), 0.08])
+def test_a_range_in_the_stop_zone_stops_forward_motion_at_once(ros: RosHarness,
+                                                               left_m: float) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    start_planner(ros, time_step=5.0)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    assert inputs.drive_until(lambda: _moving(cmd), timeout=20.0, x_angle=160.0), \
+        ros.process_outputs()
+    count = len(cmd)                        # a planning step just happened: the next in 5 s
+    inputs.drive_until(lambda: len(cmd) > count and cmd[-1].linear.x == 0.0, timeout=1.5,
+                       left_m=left_m, x_angle=160.0)
+    assert len(cmd) > count and cmd[count].linear.x == 0.0, \
+        'the stop waited for the planning step'
+
+
+def test_lost_ball_bounded_turn_towards_its_side_then_stop(ros: RosHarness) -> None:
+    cmd = ros.subscribe('/cmd_vel', Twist)
+    start_planner(ros, keep_time=0.6, turn_speed=1.0, max_turn=1.0)
+    inputs = Inputs(ros)
+    inputs.wait_for_planner()
+    ros.wait_for_publishers('/cmd_vel')
+    assert inputs.drive_until(lambda: bool(cmd) and cmd[-1].angular.z < -0.3, x_angle=300.0)
+    count = len(cmd)
+    inputs.drive(4.0, x_angle=None)        # lost off the right edge: close false, no detection
+    lost = cmd[count:]
+    turning = [m for m in lost if m.linear.x == 0.0 and m.angular.z < 0.0]
+    assert turning, [(m.linear.x, m.angular.z) for m in lost]
+    assert sum(-m.angular.z * TIME_STEP for m in turning) == pytest.approx(1.0, abs=0.05)
+    assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in lost[-5:])
+    assert sum(m.linear.x * TIME_STEP for m in lost) <= 1.0
