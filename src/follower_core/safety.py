@@ -24,8 +24,11 @@ Applied to every command after the network (and after the lost-ball search), in 
    remembered point beside or just ahead of the footprint (within ``side_margin`` of its
    side, up to ``side_lookahead`` ahead of it) forbids turning towards its side (omega is
    cut to zero, forward motion stays allowed); points on both sides allow only the turn
-   towards the side whose point is farther off (points straight ahead of the footprint are
-   left to the front zones).
+   towards the side whose point is farther off. Points straight ahead of the footprint, and
+   any point ahead of it while a live range is in the slow-down zone, are left to the front
+   zones (turning in place away from a wall is what the robot must be able to do). Turning
+   in place (|v| below 2 cm/s) is refused only in a direction that brings the footprint
+   nearer to a remembered point that a corner could come within 5 cm of.
 
 :meth:`SafetyLayer.zone_limit` alone (step 5) is what a fresh sonar reading re-applies to the
 command in force, so a stop does not wait for the next planning step. Pure computation: the
@@ -103,6 +106,11 @@ def sonar_view(inputs: PlannerInputs, now: float) -> SonarView:
     return SonarView(range_m=tuple(inputs.range_m(side) for side in SIDES),
                      too_close=tuple(inputs.too_close(side) for side in SIDES),
                      missed_for=tuple(missed), close=inputs.close)
+
+
+ROTATION_SPEED = 0.02   # m/s: slower than this the robot turns in place (rotation rule)
+ROTATION_PROBE = 0.05   # rad, the small turn whose effect on each remembered point is checked
+ROTATION_MARGIN = 0.05  # m, clearance kept by a turn in place (the benchmark's 5 cm goal)
 
 
 class EchoMemory:
@@ -209,22 +217,49 @@ class SafetyLayer:
         if v > limit:
             self.reason = reason
             v = limit
-        allowed = self.turn_allowed()
+        allowed = self.turn_allowed(view) if abs(v) >= ROTATION_SPEED \
+            else self.rotation_allowed()
         if omega > 0 and not allowed[0] or omega < 0 and not allowed[1]:
             self.reason = 'remembered obstacle beside the robot: no turn towards it'
             omega = 0.0
         return v, omega
 
-    def turn_allowed(self) -> tuple[bool, bool]:
+    def rotation_allowed(self) -> tuple[bool, bool]:
+        """(CCW, CW): may the robot turn in place that way? Not if a remembered point within
+        ROTATION_MARGIN of the corners' circle would come nearer (a corner swinging into it)."""
+        params = self.params
+        half_length, half_width = 0.5 * params.footprint_length, 0.5 * params.footprint_width
+
+        def gap(x: float, y: float) -> float:
+            return math.hypot(max(abs(x) - half_length, 0.0), max(abs(y) - half_width, 0.0))
+
+        allowed = [True, True]
+        c, s = math.cos(ROTATION_PROBE), math.sin(ROTATION_PROBE)
+        reach = math.hypot(half_length, half_width) + ROTATION_MARGIN   # corners' circle
+        for x, y in self.memory.local():
+            if math.hypot(x, y) >= reach:
+                continue                  # no corner can come within ROTATION_MARGIN of it
+            now = gap(x, y)
+            # Turning the robot by +probe moves the point by -probe in base_link.
+            if gap(c * x + s * y, -s * x + c * y) < now:
+                allowed[0] = False
+            if gap(c * x - s * y, s * x + c * y) < now:
+                allowed[1] = False
+        return allowed[0], allowed[1]
+
+    def turn_allowed(self, view: SonarView) -> tuple[bool, bool]:
         """(left, right): may the robot turn towards that side (step 6)?"""
         params = self.params
         half_length, half_width = 0.5 * params.footprint_length, 0.5 * params.footprint_width
         nearest = {1.0: math.inf, -1.0: math.inf}     # lateral offset of the nearest point
+        # Facing something (a live range in the slow-down zone), points ahead of the footprint
+        # are the front zones' (step 5): turning in place away from them is what is needed.
+        front_clear = all(distance is not None and distance >= params.slow_distance
+                          for distance in view.range_m)
+        lookahead = params.side_lookahead if front_clear else 0.0
         for x, y in self.memory.local():
-            # Points straight ahead of the footprint are the front zones' (steps 5): turning
-            # away from them is what the robot should do.
-            ahead = x > half_length and abs(y) <= half_width
-            if -half_length <= x <= half_length + params.side_lookahead and not ahead \
+            ahead = x > half_length and abs(y) <= half_width   # straight ahead: front zones
+            if -half_length <= x <= half_length + lookahead and not ahead \
                     and abs(y) <= half_width + params.side_margin:
                 side = 1.0 if y >= 0 else -1.0
                 nearest[side] = min(nearest[side], abs(y))
