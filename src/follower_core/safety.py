@@ -28,7 +28,10 @@ Applied to every command after the network (and after the lost-ball search), in 
    any point ahead of it while a live range is in the slow-down zone, are left to the front
    zones (turning in place away from a wall is what the robot must be able to do). Turning
    in place (|v| below 2 cm/s) is refused only in a direction that brings the footprint
-   nearer to a remembered point that a corner could come within 5 cm of.
+   nearer to a remembered point that a corner could come within 5 cm of. A remembered point
+   in the footprint's straight path (within ``side_lookahead``, the live sonars seeing
+   nothing near: the blind wedge between the cones) makes the robot turn away from it at
+   0.4 rad/s while it drives on (or, if that side is barred too, slow to ``slow_speed``).
 
 :meth:`SafetyLayer.zone_limit` alone (step 5) is what a fresh sonar reading re-applies to the
 command in force, so a stop does not wait for the next planning step. Pure computation: the
@@ -111,6 +114,7 @@ def sonar_view(inputs: PlannerInputs, now: float) -> SonarView:
 ROTATION_SPEED = 0.02   # m/s: slower than this the robot turns in place (rotation rule)
 ROTATION_PROBE = 0.05   # rad, the small turn whose effect on each remembered point is checked
 ROTATION_MARGIN = 0.05  # m, clearance kept by a turn in place (the benchmark's 5 cm goal)
+PATH_TURN = 0.4         # rad/s, turn away from a remembered point in the straight path
 
 
 class EchoMemory:
@@ -222,7 +226,33 @@ class SafetyLayer:
         if omega > 0 and not allowed[0] or omega < 0 and not allowed[1]:
             self.reason = 'remembered obstacle beside the robot: no turn towards it'
             omega = 0.0
+        if abs(v) >= ROTATION_SPEED:
+            away = self.path_turn(view)
+            if away and (allowed[0] if away > 0 else allowed[1]):
+                if away * omega < PATH_TURN:
+                    self.reason = 'remembered obstacle in the path: turning away'
+                    omega = away * PATH_TURN
+            elif away:
+                self.reason = 'remembered obstacle in the path: slow'
+                v = min(v, params.slow_speed)
         return v, omega
+
+    def path_turn(self, view: SonarView) -> float:
+        """+1 (turn left) or -1 (right) when a remembered point lies in the footprint's
+        straight path within ``side_lookahead`` while the live sonars see nothing near (the
+        blind wedge between the cones and beyond their edges); 0 otherwise."""
+        params = self.params
+        if not all(distance is not None and distance >= params.slow_distance
+                   for distance in view.range_m):
+            return 0.0
+        half_length, half_width = 0.5 * params.footprint_length, 0.5 * params.footprint_width
+        ahead = [(x, y) for x, y in self.memory.local()
+                 if half_length < x <= half_length + params.side_lookahead
+                 and abs(y) <= half_width]
+        if not ahead:
+            return 0.0
+        _, y = min(ahead)
+        return 1.0 if y <= 0.0 else -1.0
 
     def rotation_allowed(self) -> tuple[bool, bool]:
         """(CCW, CW): may the robot turn in place that way? Not if a remembered point within
