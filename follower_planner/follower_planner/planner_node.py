@@ -180,9 +180,9 @@ class PlannerNode(Node):
         decision = self.loop.plan(self.now())
         self._report(decision)
         if decision.features is not None and decision.stop_cause is None:
+            pairs = zip(FEATURE_NAMES, decision.features)
             self.get_logger().debug(
-                'inputs ' + ', '.join(f'{n}={x:.1f}' for n, x in zip(FEATURE_NAMES,
-                                                                      decision.features))
+                'inputs ' + ', '.join(f'{n}={x:.1f}' for n, x in pairs)
                 + f' -> v={decision.command[0]:.3f} m/s, omega={decision.command[1]:.3f} rad/s')
         self.publish(*decision.command)
 

@@ -110,8 +110,8 @@ def test_a_remembered_echo_beside_the_robot_forbids_turning_towards_it():
     layer.memory.add('right', 0.3, 0.0, max_range=0.8)    # an obstacle 0.36 m ahead, right
     assert layer.zone_limit((0.2, -0.5), view())[1] == -0.5        # still far ahead
     layer.memory.advance((0.2, 0.0), 1.0)                          # drive 0.2 m past the cone
-    assert layer.zone_limit((0.2, -0.5), view()) == (0.2, 0.0)
-    assert 'remembered obstacle' in layer.reason
+    v, omega = layer.zone_limit((0.2, -0.5), view())
+    assert v == 0.2 and omega >= 0.0 and 'remembered obstacle' in layer.reason
     assert layer.zone_limit((0.2, 0.5), view()) == (0.2, 0.5)     # turning away is fine
     layer.memory.forget(10.0, layer.params.memory_time)
     assert layer.zone_limit((0.2, -0.5), view()) == (0.2, -0.5)
@@ -233,3 +233,21 @@ def test_table_defaults_come_from_the_code_that_uses_them():
     assert validate(PLANNER_TABLE, {'backend': 'cuda', 'planner_kind': 'banana'})
     assert check_planner_values({**values, 'stop_distance': 0.5}) is not None
     assert check_planner_values({**values, 'initial_x_angle': 400.0}) is not None
+
+
+def test_a_remembered_point_in_the_straight_path_turns_the_robot_away():
+    layer = SafetyLayer()
+    layer.memory.points = [(0.2, -0.02, 0.0)]        # ahead, right of the centre line
+    v, omega = layer.zone_limit((0.2, 0.0), view())
+    assert v == 0.2 and omega >= 0.4 and 'in the path' in layer.reason
+    # Facing something live (slow-down zone): the front zones decide, no steering.
+    assert layer.zone_limit((0.2, 0.0), view(left=0.3, right=0.3))[1] == 0.0
+
+
+def test_turning_in_place_is_refused_only_towards_a_point_a_corner_can_reach():
+    layer = SafetyLayer()
+    layer.memory.points = [(0.06, -0.08, 0.0)]       # 2 cm beside the front-right corner
+    assert layer.zone_limit((0.0, -1.0), view()) == (0.0, 0.0)     # CW swings into it
+    assert layer.zone_limit((0.0, 1.0), view()) == (0.0, 1.0)
+    layer.memory.points = [(0.05, -0.16, 0.0)]       # beside, beyond the corners' reach
+    assert layer.zone_limit((0.0, -1.0), view()) == (0.0, -1.0)
