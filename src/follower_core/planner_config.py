@@ -62,12 +62,12 @@ SAFETY_TABLE: Table = merge(
     }),
     select(ROBOT_TABLE, ('max_linear_speed', 'max_angular_speed')),
     from_dataclass(SafetyParams, {
-        'max_reverse_speed': dict(description='|v| limit when reversing (no sonar looks '
+        'max_reverse_speed': dict(description='speed limit when reversing (no sonar looks '
                                   'backwards)', unit='m/s', low=0.0, high=10.0),
-        'max_linear_accel': dict(description='growth of |v| per second (slowing down is never '
-                                 'limited)', unit='m/s^2', low=0.01, high=100.0),
-        'max_angular_accel': dict(description='growth of |omega| per second', unit='rad/s^2',
-                                  low=0.01, high=1000.0),
+        'max_linear_accel': dict(description='growth of the linear speed per second (slowing '
+                                 'down is never limited)', unit='m/s^2', low=0.01, high=100.0),
+        'max_angular_accel': dict(description='growth of the angular speed per second',
+                                  unit='rad/s^2', low=0.01, high=1000.0),
         'stop_distance': dict(description='a sonar range at or below this (or -inf) allows no '
                               'forward motion; turning in place stays allowed', unit='m',
                               low=0.0, high=4.0),
@@ -85,7 +85,9 @@ SAFETY_TABLE: Table = merge(
                              unit='m', low=0.0, high=4.0),
         'side_margin': dict(description='a remembered echo this close beside the footprint '
                             'forbids turning towards it', unit='m', low=0.0, high=1.0),
-        'side_lookahead': dict(description='... or this far ahead of the footprint front',
+        'side_lookahead': dict(description='a remembered echo up to this far ahead of the '
+                               'footprint front also counts (and one in its straight path '
+                               'turns the robot away)',
                                unit='m', low=0.0, high=2.0),
         'footprint_length': dict(description='robot footprint along x, centred on the wheel '
                                  'axle', unit='m', low=0.01, high=2.0),
