@@ -19,6 +19,7 @@ planner:
     stop_distance: 0.12             # m, 0..4
     slow_distance: 0.35             # m, 0..4
     slow_speed: 0.05                # m/s, 0..10
+    slow_zone_speed: 0.2            # m/s, 0..10
     missed_echo_hold: 0.3           # s, 0..60
     memory_time: 4.0                # s, 0..60
     memory_range: 0.8               # m, 0..4

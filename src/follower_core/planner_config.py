@@ -76,6 +76,8 @@ SAFETY_TABLE: Table = merge(
                               high=4.0),
         'slow_speed': dict(description='forward speed allowed at the stop zone edge, and while '
                            'an echo is missing', unit='m/s', low=0.0, high=10.0),
+        'slow_zone_speed': dict(description='forward speed allowed at slow_distance, the top '
+                                'of the slow-down ramp', unit='m/s', low=0.0, high=10.0),
         'missed_echo_hold': dict(description='a NaN range (missed echo) keeps the last one this '
                                  'long, then the forward speed is capped at slow_speed',
                                  unit='s', low=0.0, high=60.0),

@@ -12,10 +12,11 @@ Applied to every command after the network (and after the lost-ball search), in 
 5. zones from the two sonars' ranges (REP 117): at or below ``stop_distance`` on either side,
    or a reading of -inf (closer than the sensor's minimum), no forward motion (turning in
    place stays allowed so the planner can turn away); between ``stop_distance`` and
-   ``slow_distance`` the forward speed limit ramps linearly from ``slow_speed`` up to the speed
-   limit; a side whose echo has been missing (NaN) for longer than ``missed_echo_hold`` s
-   caps the forward speed at ``slow_speed`` (a missed echo may hide an obstacle) until a
-   valid reading comes back or the input goes stale (then the caller stops the robot);
+   ``slow_distance`` the forward speed limit ramps linearly from ``slow_speed`` up to
+   ``slow_zone_speed``; a side whose echo has been missing (NaN) for longer than
+   ``missed_echo_hold`` s caps the forward speed at ``slow_speed`` (a missed echo may hide an
+   obstacle) until a valid reading comes back or the input goes stale (then the caller stops
+   the robot);
 6. side zones from remembered echoes: the two 15-degree cones see only ahead, and a robot
    that has turned past an obstacle's end would swing its side into it once the end has left
    the cones (the 5-12 mm passes of environment 2 and the glass pane). Every echo nearer than
@@ -61,6 +62,7 @@ class SafetyParams:
     stop_distance: float = 0.12          # m of sonar range: no forward motion at or below
     slow_distance: float = 0.35          # m: forward speed ramps down below this
     slow_speed: float = 0.05             # m/s allowed at the stop zone's edge
+    slow_zone_speed: float = 0.2         # m/s allowed at slow_distance (top of the ramp)
     missed_echo_hold: float = 0.3        # s a NaN keeps the last range before the slow cap
     memory_time: float = 4.0             # s an echo is remembered for the side zones
     memory_range: float = 0.8            # m, only echoes nearer than this are remembered
@@ -199,7 +201,8 @@ class SafetyLayer:
             if view.too_close[index] or distance is None or distance <= params.stop_distance:
                 return 0.0, f'{side} sonar in the stop zone'
             if distance < params.slow_distance:
-                ramp = params.slow_speed + (params.max_linear_speed - params.slow_speed) \
+                top = max(params.slow_speed, params.slow_zone_speed)
+                ramp = params.slow_speed + (top - params.slow_speed) \
                     * (distance - params.stop_distance) / span
                 if ramp < limit:
                     limit, reason = ramp, f'{side} sonar in the slow-down zone'

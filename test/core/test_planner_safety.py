@@ -77,7 +77,7 @@ def test_slow_zone_ramps_down_and_a_missing_echo_caps_the_speed():
     params = SafetyParams()
     layer = SafetyLayer(params)
     middle = 0.5 * (params.stop_distance + params.slow_distance)
-    expected = params.slow_speed + 0.5 * (params.max_linear_speed - params.slow_speed)
+    expected = params.slow_speed + 0.5 * (params.slow_zone_speed - params.slow_speed)
     assert layer.zone_limit((1.0, 0.0), view(right=middle))[0] == pytest.approx(expected)
     assert layer.zone_limit((0.2, 0.0), view(right=params.slow_distance + 0.01)) == (0.2, 0.0)
     held = layer.zone_limit((0.2, 0.0), view(missed=(params.missed_echo_hold / 2, 0.0)))
