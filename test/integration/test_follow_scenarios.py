@@ -2,7 +2,8 @@
 
 The `sim` launcher starts sim_world (world + mock drivers), odometry, ball_detector, planner
 and pi_controller as separate processes with the shipped model. In each of the paper's
-environments and the sudden- and transparent-obstacle scenarios the robot must follow the
+environments, the sudden- and transparent-obstacle scenarios and the ball passing behind an
+obstacle (found again by the planner's bounded search, issue 8) the robot must follow the
 ball, come to rest at the close distance with the red circle on, and touch no obstacle.
 """
 from __future__ import annotations
@@ -16,7 +17,8 @@ from std_msgs.msg import Bool
 
 from conftest import RosHarness
 
-SCENARIOS = ['env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle']
+SCENARIOS = ['env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
+             'ball_behind_obstacle']
 
 
 @pytest.mark.parametrize('scenario', SCENARIOS)
