@@ -7,7 +7,12 @@ then prints success counts, the smallest clearance and the failing cases, and sa
 ``bench/results/closed_loop.json``. Usage::
 
     python bench/bench_closed_loop.py [--seeds 1,2,3,4,5] [--random 100:130] [--processes 2]
-        [--policy demonstrator --policy model --policy lstm]
+        [--policy demonstrator --policy model --policy lstm] [--unguarded] [--out FILE]
+
+Policies run inside the planner node's loop (follower_core.planning) with its defaults: the
+safety layer and the bounded lost-ball search on; ``--unguarded`` runs the loop of the
+demonstration recipe instead (neither). Besides success and clearance it reports the longest
+true path travelled without a detection (issue 8: at most 1 m).
 
 About 2-3 s of CPU per episode (camera rendering and detection dominate).
 """

@@ -17,7 +17,10 @@ over to the full graph:
   ``encoder_rate``; the odometry node publishes one /odom per encoder message, its twist over
   one interval: ``velocity_rolling_window_size`` 1);
 * the policy every ``time_step`` s (planner ``time_step``, first call one period after the
-  start, as a ROS timer fires); stale inputs give a zero twist as in the planner node;
+  start, as a ROS timer fires) inside the planner node's own
+  :class:`~follower_core.planning.PlanningLoop`: lost-ball search and safety layer after it,
+  stale inputs a zero twist, and the same re-check on every sonar reading, close flag and
+  20 ms watchdog tick;
 * :class:`~follower_core.pi_controller.VelocityPIController` at 50 Hz on the odometry twist,
   eq. 14 and :func:`~follower_core.kinematics.limit_wheel_speeds` -> ``World.set_wheel_command``.
 
