@@ -1,0 +1,521 @@
+"""The scenario benchmark: which runs, how each world seed varies the world, what is measured.
+
+One run is a :class:`RunSpec` (policy, scenario, world seed, planning period). The suite is the
+shipped scenarios times several world seeds plus random scenarios whose seeds no data
+generation uses (:data:`RANDOM_SEEDS`, see :func:`reserved_random_seeds`). Every run goes
+through :func:`follower_core.closed_loop.run_episode` (ROS-free, the node graph's rates); the
+ROS graph runs of the benchmark console script feed the same :func:`metrics` from recorded
+topics, so both are scored by one definition.
+
+World seeds. ``World(seed=...)`` alone changes only camera and sonar noise draws (2-6 mm of path
+difference between seeds on env1). :func:`vary_world` therefore also draws, from the world seed,
+the physical imperfections that differ between runs of a real robot: wheel slip, encoder jitter,
+motor lag, sonar noise and missed echoes, camera noise, and the timing of the person (start delay
+of the ball) and of sudden obstacles. World seed 0 is the scenario exactly as written.
+
+Success of a run (all of):
+  * at rest at the designed following distance: final true speed below ``REST_SPEED`` and the
+    final robot-ball distance within ``DISTANCE_TOLERANCE`` of :func:`designed_following_distance`
+    (the distance at which the ball's image radius reaches the detector's ``close_radius_px``);
+  * no collision;
+  * the ball never out of the detector's sight longer than ``LOST_LIMIT`` s in one stretch.
+
+Reaction time to a sudden obstacle (one that appears within ``REACTION_ZONE`` m ahead of the
+robot): the same run is repeated without that obstacle (same seed: everything before its
+appearance is identical); the reaction is the first planner command after the appearance that
+is slower (``REACTION_DV``) or turns away from it (``REACTION_DOMEGA``) compared with the run
+without it. The time is from the appearance to that command.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from follower_core.detection import DetectorParams
+from follower_core.sim import Scenario, load_scenario, random_scenario
+from follower_core.sim.geometry import rect_corners
+
+SHIPPED_SCENARIOS = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
+                     'ball_behind_obstacle')
+POLICIES = ('mlp', 'demonstrator', 'follow_only', 'lstm')
+
+# generate_dataset's random scenario i of --seed s has scenario seed s * 100003 + i
+# (follower_planner.generate_dataset.scenario_for) and it never runs more than
+# GENERATION_MAX_EPISODES episodes, so every scenario seed it can use has a remainder below that
+# modulo 100003. The benchmark's random seeds have remainders from 90000 on: disjoint from every
+# dataset generate_dataset can make, whatever its --seed.
+GENERATION_SEED_STRIDE = 100003
+GENERATION_MAX_EPISODES = 50000
+RANDOM_SEED_OFFSET = 90000
+
+DISTANCE_TOLERANCE = 0.10    # m, |final distance - designed following distance|
+REST_SPEED = 0.03            # m/s, |final true v| below this counts as at rest
+LOST_LIMIT = 4.0             # s, longest stretch without a detection allowed in a success
+REACTION_ZONE = 0.8          # m, a sudden obstacle this close ahead needs a reaction
+REACTION_DV = 0.02           # m/s slower than without the obstacle
+REACTION_DOMEGA = 0.10       # rad/s turned away compared with the run without the obstacle
+
+
+def reserved_random_seeds(count: int, start: int = 0) -> list[int]:
+    """``count`` random-scenario seeds that no generate_dataset run uses (module docstring)."""
+    if count < 0 or start < 0 or start + count > GENERATION_SEED_STRIDE - RANDOM_SEED_OFFSET:
+        raise ValueError(f'at most {GENERATION_SEED_STRIDE - RANDOM_SEED_OFFSET} reserved seeds')
+    return [RANDOM_SEED_OFFSET + start + i for i in range(count)]
+
+
+def generation_can_use(scenario_seed: int) -> bool:
+    """True if some generate_dataset run could drive random_scenario(scenario_seed)."""
+    return 0 <= scenario_seed % GENERATION_SEED_STRIDE < GENERATION_MAX_EPISODES
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """One benchmark run; everything that determines its result."""
+
+    policy: str                 # one of POLICIES
+    scenario: str               # shipped name or 'random:<seed>'
+    world_seed: int
+    time_step: float = 0.5      # s, planning period
+    model_path: str = ''        # mlp / lstm model file
+
+    @property
+    def key(self) -> str:
+        """policy:scenario:seed:time_step, what ``benchmark --replay`` takes."""
+        return f'{self.policy}:{self.scenario}:{self.world_seed}:{self.time_step:g}'
+
+
+def suite_specs(policies: Iterable[str], *, world_seeds: Sequence[int] = (1, 2, 3, 4, 5),
+                random_count: int = 100, random_world_seeds: Sequence[int] = (1,),
+                shipped: Sequence[str] = SHIPPED_SCENARIOS, time_step: float = 0.5,
+                model_paths: dict[str, str] | None = None) -> list[RunSpec]:
+    """The benchmark's runs: shipped x world_seeds and reserved random scenarios x seeds."""
+    model_paths = model_paths or {}
+    specs = []
+    for policy in policies:
+        if policy not in POLICIES:
+            raise ValueError(f'unknown policy {policy!r}; known: {list(POLICIES)}')
+        path = model_paths.get(policy, '')
+        specs += [RunSpec(policy, name, seed, time_step, path)
+                  for name in shipped for seed in world_seeds]
+        specs += [RunSpec(policy, f'random:{r}', seed, time_step, path)
+                  for r in reserved_random_seeds(random_count) for seed in random_world_seeds]
+    return specs
+
+
+def benchmark_random_scenario(seed: int) -> Scenario:
+    """The benchmark's random scenario: generate_dataset's distribution (1-4 obstacles, some
+    glass, ball 0.10-0.18 m/s) with more sudden obstacles (0.3 instead of 0.15)."""
+    rng = np.random.default_rng([seed, 0, 7])
+    return random_scenario(seed, n_obstacles=int(rng.integers(1, 5)),
+                           ball_speed=float(rng.uniform(0.1, 0.18)), glass_probability=0.2,
+                           sudden_probability=0.3)
+
+
+def base_scenario(name: str) -> Scenario:
+    """A shipped scenario by name or the benchmark's 'random:<seed>'."""
+    if name.startswith('random:'):
+        return benchmark_random_scenario(int(name.split(':', 1)[1]))
+    return load_scenario(name)
+
+
+def vary_world(scenario: Scenario, world_seed: int) -> Scenario:
+    """The scenario with the imperfections drawn for ``world_seed`` (module docstring).
+
+    Seed 0 returns the scenario unchanged. Ranges (uniform): wheel slip std 0.005-0.03, encoder
+    jitter 0-0.6 ticks, motor time constant 0.04-0.09 s, sonar noise 5-20 mm and missed echoes
+    0-3 %, camera noise 2-5 grey levels, ball start delay +0-0.6 s, sudden obstacles +-0.3 s.
+    """
+    if world_seed == 0:
+        return scenario
+    rng = np.random.default_rng([int(world_seed), 0xE7A1])
+    robot_model = dataclasses.replace(
+        scenario.robot_model, slip_std=float(rng.uniform(0.005, 0.03)),
+        encoder_noise_std=float(rng.uniform(0.0, 0.6)),
+        motor_time_constant=float(rng.uniform(0.04, 0.09)))
+    sonar = dataclasses.replace(scenario.sonar, noise_std=float(rng.uniform(0.005, 0.02)),
+                                missed_echo_probability=float(rng.uniform(0.0, 0.03)))
+    camera = dataclasses.replace(scenario.camera, noise_std=float(rng.uniform(2.0, 5.0)))
+    delay = float(rng.uniform(0.0, 0.6))
+    ball = scenario.ball
+    if ball is not None:
+        ball = dataclasses.replace(ball, path=dataclasses.replace(
+            ball.path, start_delay=ball.path.start_delay + delay))
+    shifts = rng.uniform(-0.3, 0.3, len(scenario.obstacles))
+    obstacles = tuple(dataclasses.replace(o, appear_at=max(0.1, o.appear_at + float(s)))
+                      if o.appear_at > 0 else o for o, s in zip(scenario.obstacles, shifts))
+    return dataclasses.replace(scenario, seed=int(world_seed), robot_model=robot_model,
+                               sonar=sonar, camera=camera, ball=ball, obstacles=obstacles)
+
+
+def spec_scenario(spec: RunSpec) -> Scenario:
+    """The exact world of a run (base scenario varied by its world seed)."""
+    return vary_world(base_scenario(spec.scenario), spec.world_seed)
+
+
+def designed_following_distance(scenario: Scenario,
+                                detector: DetectorParams | None = None) -> float:
+    """Robot centre to ball (m, horizontal) at which the ball's image radius reaches
+    ``close_radius_px``: where the red circle makes the robot rest (section 3.2)."""
+    detector = detector or DetectorParams()
+    camera = scenario.camera
+    radius = scenario.ball.radius if scenario.ball is not None else 0.035
+    height = scenario.ball.path.height if scenario.ball is not None else 0.2
+    focal = 0.5 * camera.width / math.tan(0.5 * camera.horizontal_fov)
+    ray = focal * radius / detector.close_radius_px
+    horizontal = math.sqrt(max(ray ** 2 - (height - camera.mount_z) ** 2, 0.0))
+    return horizontal + camera.mount_x
+
+
+# ------------------------------------------------------------------------------- scoring
+@dataclasses.dataclass
+class RunTrace:
+    """What a run produced, from the closed loop or from a ROS graph's recorded topics."""
+
+    time: np.ndarray            # (n,) s, ground truth samples
+    x: np.ndarray               # (n,) m, true robot pose
+    y: np.ndarray
+    v: np.ndarray               # (n,) m/s, true twist
+    omega: np.ndarray           # (n,) rad/s
+    ball_x: np.ndarray          # (n,) m, true ball centre
+    ball_y: np.ndarray
+    command_time: np.ndarray    # (m,) s, planner commands (desired v, omega)
+    command_v: np.ndarray
+    command_omega: np.ndarray
+    seen: np.ndarray            # (k,) bool, a detection in each planning period
+    seen_period: float          # s, length of one entry of ``seen``
+    collisions: int
+    min_clearance: float
+    path_length: float
+
+
+def metrics(trace: RunTrace, following_distance: float) -> dict[str, Any]:
+    """Per-run figures of the benchmark (module docstring) from a :class:`RunTrace`."""
+    distance = np.hypot(trace.ball_x - trace.x, trace.ball_y - trace.y)
+    final_distance = float(distance[-1])
+    final_speed = float(trace.v[-1])
+    in_band = np.abs(distance - following_distance) <= DISTANCE_TOLERANCE
+    time_to_reach = None
+    if in_band[-1]:
+        outside = np.flatnonzero(~in_band)
+        first = 0 if outside.size == 0 else int(outside[-1]) + 1
+        time_to_reach = float(trace.time[first])
+    unseen = ~np.asarray(trace.seen, dtype=bool)
+    longest = run = 0
+    for lost in unseen:
+        run = run + 1 if lost else 0
+        longest = max(longest, run)
+    longest_lost = longest * trace.seen_period
+    at_rest = bool(abs(final_speed) < REST_SPEED
+                   and abs(final_distance - following_distance) <= DISTANCE_TOLERANCE)
+    dt = np.diff(trace.time)
+    good = dt > 0
+    accel = np.diff(trace.omega)[good] / dt[good]
+    span = float(trace.command_time[-1] - trace.command_time[0]) if trace.command_time.size > 1 \
+        else 0.0
+    omega_tv = float(np.sum(np.abs(np.diff(trace.command_omega))) / span) if span > 0 else 0.0
+    return {
+        'success': bool(at_rest and trace.collisions == 0 and longest_lost <= LOST_LIMIT),
+        'at_rest': at_rest,
+        'collisions': int(trace.collisions),
+        'min_clearance': float(trace.min_clearance),
+        'path_length': float(trace.path_length),
+        'final_distance': final_distance,
+        'final_speed': final_speed,
+        'following_distance_target': float(following_distance),
+        'time_to_reach': time_to_reach,
+        'following_distance_mean': float(np.mean(distance)),
+        'following_distance_p95': float(np.percentile(distance, 95)),
+        'time_out_of_view': float(np.sum(unseen) * trace.seen_period),
+        'longest_out_of_view': float(longest_lost),
+        'omega_command_variation': omega_tv,          # rad/s per s of commanded omega changes
+        'angular_acceleration_rms': float(np.sqrt(np.mean(accel ** 2))) if accel.size else 0.0,
+    }
+
+
+def sudden_obstacles(scenario: Scenario) -> list[int]:
+    """Indices of the scenario's obstacles that appear after the start."""
+    return [i for i, o in enumerate(scenario.obstacles) if o.appear_at > 0]
+
+
+def obstacle_ahead(pose: tuple[float, float, float], obstacle: Any, t: float
+                   ) -> tuple[float, float]:
+    """(distance m, lateral offset m, + left) of the obstacle's nearest corner/centre in the
+    robot frame at time t; distance inf when it is behind the robot."""
+    corners = rect_corners(*obstacle.rect_at(t))
+    points = np.vstack([corners, np.mean(corners, axis=0)])
+    x, y, theta = pose
+    c, s = math.cos(theta), math.sin(theta)
+    rel = points - [x, y]
+    forward = rel[:, 0] * c + rel[:, 1] * s
+    lateral = -rel[:, 0] * s + rel[:, 1] * c
+    if np.all(forward <= 0):
+        return math.inf, 0.0
+    return float(np.min(np.hypot(forward, lateral))), float(lateral[-1])
+
+
+def reaction_time(command_time: np.ndarray, command: np.ndarray, free_command: np.ndarray,
+                  appear_at: float, lateral: float) -> float | None:
+    """Seconds from ``appear_at`` to the first command slower than, or turning away from, the
+    command of the run without the obstacle (``free_command``, same times); None if none."""
+    n = min(len(command), len(free_command))
+    for k in range(n):
+        if command_time[k] < appear_at - 1e-9:
+            continue
+        dv = command[k, 0] - free_command[k, 0]
+        domega = command[k, 1] - free_command[k, 1]
+        if abs(lateral) > 0.05:
+            away = -math.copysign(1.0, lateral) * domega > REACTION_DOMEGA
+        else:
+            away = abs(domega) > REACTION_DOMEGA
+        if dv < -REACTION_DV or away:
+            return float(command_time[k] - appear_at)
+    return None
+
+
+# ------------------------------------------------------------------------------- running
+def make_policy(spec: RunSpec) -> Callable[[np.ndarray], tuple[float, float]]:
+    """The policy of a run, fresh (the LSTM keeps state within one episode)."""
+    from follower_core import closed_loop
+    if spec.policy == 'demonstrator':
+        return closed_loop.demonstrator_policy()
+    if spec.policy == 'follow_only':
+        from follower_core.baselines import follow_only_policy
+        return follow_only_policy()
+    if not spec.model_path:
+        raise ValueError(f'policy {spec.policy!r} needs a model_path')
+    if spec.policy == 'mlp':
+        from follower_core.planner_model import PlannerModel
+        return closed_loop.model_policy(PlannerModel.load(spec.model_path))
+    if spec.policy == 'lstm':
+        from follower_core.recurrent import LSTMPlannerModel
+        return closed_loop.lstm_policy(LSTMPlannerModel.load(spec.model_path))
+    raise ValueError(f'unknown policy {spec.policy!r}; known: {list(POLICIES)}')
+
+
+def episode_trace(episode: Any, scenario: Scenario) -> RunTrace:
+    """RunTrace of a closed-loop Episode run with ``record=True, trace=True``."""
+    tr = episode.trace
+    ball = np.array([scenario.ball.path.position(t)[:2] for t in tr['time']]) \
+        if scenario.ball is not None else np.full((len(tr['time']), 2), np.nan)
+    return RunTrace(time=tr['time'], x=tr['x'], y=tr['y'], v=tr['v'], omega=tr['omega'],
+                    ball_x=ball[:, 0], ball_y=ball[:, 1],
+                    command_time=episode.steps['time'], command_v=episode.command[:, 0],
+                    command_omega=episode.command[:, 1],
+                    seen=episode.steps['ball_seen'] > 0.5, seen_period=episode.time_step,
+                    collisions=episode.collision_count, min_clearance=episode.min_clearance,
+                    path_length=episode.path_length)
+
+
+def run_spec(spec: RunSpec, *, keep_trace: bool = False) -> dict[str, Any]:
+    """Run one benchmark run through the ROS-free closed loop; its figures as a dict."""
+    from follower_core.closed_loop import run_episode
+    scenario = spec_scenario(spec)
+    episode = run_episode(scenario, make_policy(spec), seed=spec.world_seed,
+                          time_step=spec.time_step, trace=True)
+    trace = episode_trace(episode, scenario)
+    result: dict[str, Any] = {'key': spec.key, **dataclasses.asdict(spec)}
+    result.pop('model_path')
+    result.update(metrics(trace, designed_following_distance(scenario)))
+    result.update(sudden_reaction(spec, scenario, episode))
+    if keep_trace:
+        result['trace'] = trace
+        result['episode'] = episode
+    return result
+
+
+def sudden_reaction(spec: RunSpec, scenario: Scenario, episode: Any) -> dict[str, Any]:
+    """Reaction time to the first sudden obstacle that appears in the robot's way."""
+    from follower_core.closed_loop import run_episode
+    out: dict[str, Any] = {'sudden_in_way': False, 'reaction_time': None}
+    for index in sudden_obstacles(scenario):
+        obstacle = scenario.obstacles[index]
+        times = episode.trace['time']
+        k = int(np.searchsorted(times, obstacle.appear_at))
+        if k >= len(times):
+            continue
+        pose = (float(episode.trace['x'][k]), float(episode.trace['y'][k]),
+                float(episode.trace['theta'][k]))
+        distance, lateral = obstacle_ahead(pose, obstacle, obstacle.appear_at)
+        if distance > REACTION_ZONE:
+            continue
+        free = dataclasses.replace(scenario, obstacles=tuple(
+            o for i, o in enumerate(scenario.obstacles) if i != index))
+        end = min(scenario.duration, obstacle.appear_at + 3.0)
+        counterfactual = run_episode(free, make_policy(spec), seed=spec.world_seed,
+                                     time_step=spec.time_step, duration=end)
+        out.update(sudden_in_way=True, sudden_distance=distance,
+                   reaction_time=reaction_time(episode.steps['time'], episode.command,
+                                               counterfactual.command, obstacle.appear_at,
+                                               lateral))
+        break
+    return out
+
+
+def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, ray_address: str | None = None,
+              progress: bool = True, desc: str = 'benchmark') -> list[dict[str, Any]]:
+    """Run every spec; results in the order of ``specs`` whatever the parallelism.
+
+    ``workers`` > 1 uses a local process pool; ``ray_address`` (e.g. 'auto', 'ray://host:10001'
+    or 'local' for a new local instance) sends the runs to a Ray cluster instead; the workers
+    there need follower_core importable.
+    """
+    from tqdm import tqdm
+    bar = tqdm(total=len(specs), desc=desc, unit='run', disable=None if progress else True)
+    results: list[dict[str, Any] | None] = [None] * len(specs)
+    try:
+        if ray_address:
+            import ray
+            if not ray.is_initialized():
+                if ray_address == 'local':
+                    ray.init(num_cpus=max(1, workers), include_dashboard=False)
+                else:
+                    ray.init(address=ray_address)
+            remote = ray.remote(run_spec)
+            pending = {remote.remote(spec): i for i, spec in enumerate(specs)}
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                for ref in done:
+                    results[pending.pop(ref)] = ray.get(ref)
+                    bar.update(1)
+        elif workers > 1:
+            from concurrent.futures import ProcessPoolExecutor, as_completed
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = {pool.submit(run_spec, spec): i for i, spec in enumerate(specs)}
+                for future in as_completed(futures):
+                    results[futures[future]] = future.result()
+                    bar.update(1)
+        else:
+            for i, spec in enumerate(specs):
+                results[i] = run_spec(spec)
+                bar.update(1)
+    finally:
+        bar.close()
+    return [r for r in results if r is not None]
+
+
+# ------------------------------------------------------------------------------- reporting
+def _mean(values: list[float]) -> float | None:
+    values = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.mean(values)) if values else None
+
+
+def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per policy (and planning period when several): counts and means over its runs."""
+    groups: dict[str, list[dict[str, Any]]] = {}
+    periods = {r['time_step'] for r in results}
+    for r in results:
+        name = r['policy'] if len(periods) == 1 else f"{r['policy']}@{r['time_step']:g}s"
+        groups.setdefault(name, []).append(r)
+    summary = {}
+    for name, rows in groups.items():
+        reactions = [r['reaction_time'] for r in rows if r.get('sudden_in_way')]
+        measured = [t for t in reactions if t is not None]
+        summary[name] = {
+            'runs': len(rows),
+            'success': sum(r['success'] for r in rows),
+            'success_rate': sum(r['success'] for r in rows) / len(rows),
+            'runs_with_collision': sum(r['collisions'] > 0 for r in rows),
+            'min_clearance': min(r['min_clearance'] for r in rows),
+            'path_length_mean': _mean([r['path_length'] for r in rows]),
+            'time_to_reach_mean': _mean([r['time_to_reach'] for r in rows]),
+            'following_distance_mean': _mean([r['following_distance_mean'] for r in rows]),
+            'following_distance_p95': _mean([r['following_distance_p95'] for r in rows]),
+            'time_out_of_view_mean': _mean([r['time_out_of_view'] for r in rows]),
+            'sudden_runs': len(reactions),
+            'reaction_time_mean': _mean(measured),
+            'reaction_time_max': max(measured) if measured else None,
+            'no_reaction': len(reactions) - len(measured),
+            'omega_command_variation_mean': _mean([r['omega_command_variation'] for r in rows]),
+            'angular_acceleration_rms_mean': _mean([r['angular_acceleration_rms']
+                                                    for r in rows]),
+            'failures': [r['key'] for r in rows if not r['success']],
+        }
+    return summary
+
+
+def _fmt(value: Any, pattern: str) -> str:
+    return '-' if value is None else pattern.format(value)
+
+
+def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
+    """The summary as a Markdown table (one row per policy)."""
+    lines = ['| policy | success | collisions | min clearance (m) | path (m) | time to reach (s) '
+             '| follow dist mean / p95 (m) | out of view (s) | reaction mean / max (s) |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for name, s in summary.items():
+        lines.append(
+            f"| {name} | {s['success']}/{s['runs']} ({100 * s['success_rate']:.1f} %) "
+            f"| {s['runs_with_collision']} | {s['min_clearance']:.3f} "
+            f"| {_fmt(s['path_length_mean'], '{:.2f}')} "
+            f"| {_fmt(s['time_to_reach_mean'], '{:.1f}')} "
+            f"| {_fmt(s['following_distance_mean'], '{:.2f}')} / "
+            f"{_fmt(s['following_distance_p95'], '{:.2f}')} "
+            f"| {_fmt(s['time_out_of_view_mean'], '{:.1f}')} "
+            f"| {_fmt(s['reaction_time_mean'], '{:.2f}')} / "
+            f"{_fmt(s['reaction_time_max'], '{:.2f}')} ({s['sudden_runs']} runs) |")
+    return '\n'.join(lines)
+
+
+# ------------------------------------------------------------------------------- scenario files
+def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
+    """A mapping that :func:`follower_core.sim.scenario.parse_scenario` reads back into the
+    same scenario (so a varied world can be handed to the ROS graph's sim_world as YAML)."""
+    rm, sonar, cam, light = scenario.robot_model, scenario.sonar, scenario.camera, \
+        scenario.lighting
+    data: dict[str, Any] = {
+        'name': scenario.name, 'description': scenario.description,
+        'duration': float(scenario.duration), 'seed': int(scenario.seed),
+        'world': {'x_min': scenario.arena.x_min, 'x_max': scenario.arena.x_max,
+                  'y_min': scenario.arena.y_min, 'y_max': scenario.arena.y_max,
+                  'walls': scenario.arena.walls, 'wall_height': scenario.arena.wall_height,
+                  'wall_colour': list(scenario.arena.wall_colour)},
+        'robot': {'start': dict(zip(('x', 'y', 'theta'), scenario.robot_start)),
+                  **{f: getattr(rm, f) for f in (
+                      'motor_time_constant', 'max_wheel_acceleration', 'slip_std',
+                      'encoder_noise_std', 'footprint_length', 'footprint_width',
+                      'footprint_offset_x')}},
+        'sonar': {'left_mount': list(sonar.left_mount), 'right_mount': list(sonar.right_mount),
+                  **{f: getattr(sonar, f) for f in ('field_of_view', 'min_range', 'max_range',
+                                                    'noise_std', 'missed_echo_probability')}},
+        'camera': {'horizontal_fov_deg': math.degrees(cam.horizontal_fov),
+                   **{f: getattr(cam, f) for f in ('mount_x', 'mount_y', 'mount_z', 'tilt',
+                                                   'noise_std')}},
+        'lighting': {'brightness': light.brightness, 'colour_cast': list(light.colour_cast)},
+        'obstacles': [], 'distractors': []}
+    if light.shadow_columns is not None:
+        data['lighting']['shadow'] = {'columns': list(light.shadow_columns),
+                                      'factor': light.shadow_factor}
+    if scenario.ball is not None:
+        path = scenario.ball.path
+        data['ball'] = {'radius': scenario.ball.radius, 'colour': list(scenario.ball.colour),
+                        'path': {'waypoints': [list(p) for p in path.waypoints],
+                                 'speed': list(path.speeds) if len(path.waypoints) > 1
+                                 else path.speeds[0],
+                                 'pause': list(path.pauses), 'height': path.height,
+                                 'start_delay': path.start_delay}}
+    for o in scenario.obstacles:
+        data['obstacles'].append({
+            'name': o.name, 'centre': list(o.centre), 'size': list(o.size), 'yaw': o.yaw,
+            'height': o.height, 'material': o.material, 'colour': list(o.colour),
+            'appear_at': o.appear_at, 'velocity': list(o.velocity),
+            'waypoints': [list(p) for p in o.waypoints], 'speed': o.speed, 'loop': o.loop})
+    for d in scenario.distractors:
+        data['distractors'].append({'kind': d.kind, 'position': list(d.position),
+                                    'colour': list(d.colour), 'radius': d.radius,
+                                    'size': list(d.size), 'yaw': d.yaw})
+    return data
+
+
+def write_scenario(scenario: Scenario, path: str | Path) -> Path:
+    """Write a scenario as YAML that ``load_scenario(path)`` reads back."""
+    import yaml
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False),
+                    encoding='utf-8')
+    return path
