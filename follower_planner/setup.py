@@ -30,6 +30,7 @@ setup(
             'generate_dataset = follower_planner.generate_dataset:main',
             'train_planner = follower_planner.train_planner:main',
             'train_lstm = follower_planner.train_lstm:main',
+            'benchmark = follower_planner.benchmark:main',
         ],
     },
 )

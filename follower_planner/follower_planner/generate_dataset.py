@@ -28,6 +28,7 @@ from follower_core.closed_loop import (DEMONSTRATION_NOISE, NO_NOISE, ExecutionN
 from follower_core.datasets import (Dataset, DatasetWriter, concatenate, coverage_rows,
                                     episode_rows)
 from follower_core.demonstrator import DemonstratorParams
+from follower_core.evaluation_suite import GENERATION_MAX_EPISODES, GENERATION_SEED_STRIDE
 from follower_core.robot import RobotParams
 from follower_core.sim import load_scenario, random_scenario
 
@@ -50,12 +51,21 @@ class GenerationConfig:
     noise: ExecutionNoise = DEMONSTRATION_NOISE
     train_epochs: int = 300       # for the intermediate DAgger models
     progress: bool = True
+    workers: int = 1              # episodes run in parallel (the rows do not depend on it)
 
 
 def scenario_for(index: int, seed: int) -> Any:
-    """The index-th random training scenario: 1-4 obstacles, some glass, some sudden."""
+    """The index-th random training scenario: 1-4 obstacles, some glass, some sudden.
+
+    Its scenario seed is ``seed * GENERATION_SEED_STRIDE + index`` with index below
+    GENERATION_MAX_EPISODES, which keeps the benchmark's reserved random seeds
+    (follower_core.evaluation_suite) out of every dataset.
+    """
+    if not 0 <= index < GENERATION_MAX_EPISODES:
+        raise ValueError(f'a dataset has at most {GENERATION_MAX_EPISODES} episodes (index '
+                         f'{index}); the seeds above are reserved for evaluation')
     rng = np.random.default_rng([seed, index, 7])
-    scenario_seed = int(seed * 100003 + index)
+    scenario_seed = int(seed * GENERATION_SEED_STRIDE + index)
     return random_scenario(scenario_seed, n_obstacles=int(rng.integers(1, 5)),
                            ball_speed=float(rng.uniform(0.1, 0.18)),
                            glass_probability=0.2, sudden_probability=0.15)
@@ -74,6 +84,46 @@ def _bar(total: int, desc: str, enabled: bool) -> Any:
     return tqdm(total=total, desc=desc, unit='row', disable=None if enabled else True)
 
 
+# What the worker processes of one collect() call need; set before the pool forks.
+_JOB: dict[str, Any] = {}
+
+
+def _episode(index: int) -> tuple[str, int, Any]:
+    """Episode ``index`` of the current collect() call: (scenario name, seed, Episode)."""
+    config, shipped = _JOB['config'], _JOB['shipped']
+    if shipped and index % 4 == 0:
+        scenario = load_scenario(shipped[(index // 4) % len(shipped)])
+        episode_seed = int(config.seed * 1000 + index)
+    else:
+        scenario = scenario_for(index, config.seed)
+        episode_seed = scenario.seed
+    policy = _JOB['policy_factory'](np.random.default_rng([config.seed, index, 11]))
+    episode = run_episode(scenario, policy, seed=episode_seed, labeler=_JOB['labeler'],
+                          execution_noise=_JOB['noise'], robot=_JOB['robot'])
+    return scenario.name, episode_seed, episode
+
+
+def _episodes(start_index: int, workers: int) -> Any:
+    """Episodes start_index, start_index + 1, ... in order, ``workers`` at a time.
+
+    A few episodes past the last one the caller takes are computed and dropped, so the
+    dataset is the same for every number of workers.
+    """
+    if workers <= 1:
+        index = start_index
+        while True:
+            yield _episode(index)
+            index += 1
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(max_workers=workers,
+                             mp_context=multiprocessing.get_context('fork')) as pool:
+        index = start_index
+        while True:
+            yield from pool.map(_episode, range(index, index + 2 * workers))
+            index += 2 * workers
+
+
 def collect(config: GenerationConfig, writer: DatasetWriter, target_rows: int, driver: str,
             policy_factory: Any, dagger_round: int, start_index: int, noise: ExecutionNoise,
             robot: RobotParams, labeler: Policy) -> tuple[Dataset, int]:
@@ -82,20 +132,14 @@ def collect(config: GenerationConfig, writer: DatasetWriter, target_rows: int, d
     index = start_index
     gathered = 0
     bar = _bar(target_rows, f'{driver} (round {dagger_round})', config.progress)
-    shipped = list(SHIPPED_TRAINING) if config.include_shipped else []
+    _JOB.update(config=config, shipped=list(SHIPPED_TRAINING) if config.include_shipped else [],
+                policy_factory=policy_factory, noise=noise, robot=robot, labeler=labeler)
+    episodes = _episodes(start_index, config.workers)
     try:
         while gathered < target_rows:
-            if shipped and index % 4 == 0:
-                scenario = load_scenario(shipped[(index // 4) % len(shipped)])
-                episode_seed = int(config.seed * 1000 + index)
-            else:
-                scenario = scenario_for(index, config.seed)
-                episode_seed = scenario.seed
-            policy = policy_factory(np.random.default_rng([config.seed, index, 11]))
-            episode = run_episode(scenario, policy, seed=episode_seed, labeler=labeler,
-                                  execution_noise=noise, robot=robot)
+            name, episode_seed, episode = next(episodes)
             X, y = episode_rows(episode)
-            writer.add(X, y, scenario=scenario.name, seed=episode_seed, round=dagger_round,
+            writer.add(X, y, scenario=name, seed=episode_seed, round=dagger_round,
                        driver=driver, collisions=episode.collision_count)
             X_parts.append(X)
             y_parts.append(y)
@@ -105,6 +149,7 @@ def collect(config: GenerationConfig, writer: DatasetWriter, target_rows: int, d
             index += 1
             bar.update(X.shape[0])
     finally:
+        episodes.close()
         bar.close()
     return Dataset(np.concatenate(X_parts), np.concatenate(y_parts),
                    np.concatenate(episode_ids), np.concatenate(steps)), index
@@ -153,7 +198,7 @@ def generate(config: GenerationConfig, out: Path, command_line: list[str] | None
         'generator': 'follower_planner generate_dataset',
         'command_line': command_line if command_line is not None else sys.argv,
         'config': {**{key: value for key, value in dataclasses.asdict(config).items()
-                      if key not in ('noise', 'progress')},
+                      if key not in ('noise', 'progress', 'workers')},
                    'execution_noise': dataclasses.asdict(config.noise),
                    'dagger_rows_per_round': per_round},
         'dagger_rounds': rounds,
@@ -195,6 +240,8 @@ def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--include-shipped', action='store_true',
                         help='also drive the shipped scenarios (every 4th episode)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bars')
+    parser.add_argument('--workers', type=int, default=1,
+                        help='episodes run in parallel processes (same rows for any number)')
 
 
 def config_from_args(args: argparse.Namespace) -> GenerationConfig:
@@ -202,7 +249,8 @@ def config_from_args(args: argparse.Namespace) -> GenerationConfig:
     return GenerationConfig(rows=args.rows, seed=args.seed, dagger_rounds=args.dagger_rounds,
                             dagger_rows=args.dagger_rows, beta=args.beta,
                             include_shipped=args.include_shipped,
-                            coverage_rows=args.coverage_rows, progress=not args.no_progress)
+                            coverage_rows=args.coverage_rows, progress=not args.no_progress,
+                            workers=max(1, args.workers))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -191,6 +191,7 @@ class RunTrace:
     collisions: int
     min_clearance: float
     path_length: float
+    theta: np.ndarray | None = None   # (n,) rad, true heading
 
 
 def metrics(trace: RunTrace, following_distance: float) -> dict[str, Any]:
@@ -259,13 +260,16 @@ def obstacle_ahead(pose: tuple[float, float, float], obstacle: Any, t: float
 
 
 def reaction_time(command_time: np.ndarray, command: np.ndarray, free_command: np.ndarray,
-                  appear_at: float, lateral: float) -> float | None:
+                  appear_at: float, lateral: float, until: float = math.inf) -> float | None:
     """Seconds from ``appear_at`` to the first command slower than, or turning away from, the
-    command of the run without the obstacle (``free_command``, same times); None if none."""
+    command of the run without the obstacle (``free_command``, same times); None if none
+    before ``until`` (the first contact: what the robot does once stuck is no reaction)."""
     n = min(len(command), len(free_command))
     for k in range(n):
         if command_time[k] < appear_at - 1e-9:
             continue
+        if command_time[k] >= until:
+            break
         dv = command[k, 0] - free_command[k, 0]
         domega = command[k, 1] - free_command[k, 1]
         if abs(lateral) > 0.05:
@@ -308,7 +312,7 @@ def episode_trace(episode: Any, scenario: Scenario) -> RunTrace:
                     command_omega=episode.command[:, 1],
                     seen=episode.steps['ball_seen'] > 0.5, seen_period=episode.time_step,
                     collisions=episode.collision_count, min_clearance=episode.min_clearance,
-                    path_length=episode.path_length)
+                    path_length=episode.path_length, theta=tr['theta'])
 
 
 def run_spec(spec: RunSpec, *, keep_trace: bool = False) -> dict[str, Any]:
@@ -348,10 +352,48 @@ def sudden_reaction(spec: RunSpec, scenario: Scenario, episode: Any) -> dict[str
         end = min(scenario.duration, obstacle.appear_at + 3.0)
         counterfactual = run_episode(free, make_policy(spec), seed=spec.world_seed,
                                      time_step=spec.time_step, duration=end)
+        contact = np.flatnonzero(episode.steps['collision'] > 0.5)
+        until = float(episode.steps['time'][contact[0]]) if contact.size else math.inf
         out.update(sudden_in_way=True, sudden_distance=distance,
                    reaction_time=reaction_time(episode.steps['time'], episode.command,
                                                counterfactual.command, obstacle.appear_at,
-                                               lateral))
+                                               lateral, until),
+                   reaction_time_rule=_rule(episode.steps['time'], episode.command,
+                                            obstacle.appear_at, lateral))
+        break
+    return out
+
+
+def _rule(command_time: np.ndarray, command: np.ndarray, appear_at: float,
+          lateral: float) -> float | None:
+    before = np.flatnonzero(command_time < appear_at - 1e-9)
+    if before.size == 0:
+        return None
+    held = np.repeat(command[before[-1]][None, :], len(command), axis=0)
+    return reaction_time(command_time, command, held, appear_at, lateral)
+
+
+def rule_reaction(scenario: Scenario, trace: RunTrace) -> dict[str, Any]:
+    """Reaction time without a counterfactual run (for the ROS graph, whose runs cannot be
+    repeated exactly): the first command after the appearance that is slower than, or turns
+    away from, the last command before it. Stored as ``reaction_time`` with
+    ``reaction_definition`` 'rule'."""
+    out: dict[str, Any] = {'sudden_in_way': False, 'reaction_time': None,
+                           'reaction_definition': 'rule'}
+    for index in sudden_obstacles(scenario):
+        obstacle = scenario.obstacles[index]
+        k = int(np.searchsorted(trace.time, obstacle.appear_at))
+        if k >= len(trace.time):
+            continue
+        theta = float(trace.theta[k]) if trace.theta is not None else 0.0
+        distance, lateral = obstacle_ahead((float(trace.x[k]), float(trace.y[k]), theta),
+                                           obstacle, obstacle.appear_at)
+        if distance > REACTION_ZONE:
+            continue
+        command = np.stack([trace.command_v, trace.command_omega], axis=1)
+        rule = _rule(trace.command_time, command, obstacle.appear_at, lateral)
+        out.update(sudden_in_way=True, sudden_distance=distance, reaction_time=rule,
+                   reaction_time_rule=rule)
         break
     return out
 
@@ -413,7 +455,7 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         groups.setdefault(name, []).append(r)
     summary = {}
     for name, rows in groups.items():
-        reactions = [r['reaction_time'] for r in rows if r.get('sudden_in_way')]
+        reactions = [r.get('reaction_time') for r in rows if r.get('sudden_in_way')]
         measured = [t for t in reactions if t is not None]
         summary[name] = {
             'runs': len(rows),

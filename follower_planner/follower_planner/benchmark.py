@@ -1,0 +1,394 @@
+"""benchmark: the scenario suite for the planner and its baselines, ROS-free and through ROS.
+
+    benchmark                                  # the full suite, then the ROS graph subset
+    benchmark --workers 2 --random 100         # local process pool (default: 2 workers)
+    benchmark --ray-address auto               # the same runs on a Ray cluster
+    benchmark --replay mlp:env1:3:0.5          # one run again, its figures printed
+    benchmark --replay mlp:env1:3:0.5 --ros    # the same run through the full ROS graph
+    benchmark --period-study                   # the MLP planned every 0.5 s, 0.2 s, 0.07 s
+
+(a) Every run of :mod:`follower_core.evaluation_suite` (shipped scenarios x world seeds and
+random scenarios from reserved seeds) for each policy through the ROS-free closed loop;
+(b) a stated subset of the MLP runs through the full ROS graph of separate processes on
+simulated time (``ros2 run follower_bringup sim --scenario <varied world>.yaml --seed N``),
+recorded from its topics and scored by the same ``metrics``. Writes JSON and a Markdown
+table, and lists every failed run with the command that replays it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from follower_core import evaluation_suite as suite
+
+PACKAGE = 'follower_planner'
+RESULTS = Path('bench') / 'results'
+# The ROS subset: every shipped scenario (world seed 1) and three reserved random scenarios.
+ROS_SUBSET = tuple(f'{name}:1' for name in suite.SHIPPED_SCENARIOS) + tuple(
+    f'random:{seed}:1' for seed in suite.reserved_random_seeds(3))
+PERIODS = (0.5, 0.2, 0.07)      # s; 0.07 s: every camera frame (15 fps = 0.067 s, 10 ms grid)
+
+
+def shipped_model(name: str) -> str:
+    """Path of a model shipped in share/follower_planner/models (or the source tree)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        path = Path(get_package_share_directory(PACKAGE)) / 'models' / name
+        if path.is_file():
+            return str(path)
+    except (ImportError, LookupError, ValueError):
+        pass
+    path = Path(__file__).resolve().parents[1] / 'models' / name
+    if not path.is_file():
+        raise FileNotFoundError(f'shipped model {name} not found (build the workspace)')
+    return str(path)
+
+
+def model_paths() -> dict[str, str]:
+    """Model file of each learned policy."""
+    return {'mlp': shipped_model('default_planner.json'),
+            'lstm': shipped_model('lstm_planner.json')}
+
+
+def parse_key(key: str, paths: dict[str, str]) -> suite.RunSpec:
+    """policy:scenario:seed[:time_step] (scenario may be random:<n>) -> RunSpec."""
+    parts = key.split(':')
+    if len(parts) >= 4 and parts[1] == 'random':
+        parts = [parts[0], f'random:{parts[2]}'] + parts[3:]
+    if len(parts) not in (3, 4):
+        raise ValueError(f'run key {key!r} must be policy:scenario:seed[:time_step]')
+    step = float(parts[3]) if len(parts) == 4 else 0.5
+    return suite.RunSpec(parts[0], parts[1], int(parts[2]), step, paths.get(parts[0], ''))
+
+
+def replay_command(spec: suite.RunSpec, ros: bool = False) -> str:
+    """The command that runs one benchmark run again."""
+    return f"benchmark --replay {spec.key}{' --ros' if ros else ''}"
+
+
+# ----------------------------------------------------------------------------- ROS graph runs
+class _Recorder:
+    """An rclpy node on its own context recording what metrics() needs from the graph."""
+
+    def __init__(self, domain_id: int) -> None:
+        import rclpy
+        from geometry_msgs.msg import PointStamped, Twist
+        from nav_msgs.msg import Odometry
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.qos import qos_profile_sensor_data
+        from rosgraph_msgs.msg import Clock
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node('benchmark_recorder', context=self.context)
+        self.now = 0.0
+        self.truth: list[tuple[float, ...]] = []
+        self.ball: dict[float, tuple[float, float]] = {}
+        self.commands: list[tuple[float, float, float]] = []
+        self.detections: list[float] = []
+        qos = qos_profile_sensor_data
+
+        def stamp(msg: Any) -> float:
+            return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+        def on_clock(msg: Clock) -> None:
+            self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
+
+        def on_truth(msg: Odometry) -> None:
+            q = msg.pose.pose.orientation
+            theta = 2.0 * np.arctan2(q.z, q.w)
+            self.truth.append((stamp(msg), msg.pose.pose.position.x, msg.pose.pose.position.y,
+                               theta, msg.twist.twist.linear.x, msg.twist.twist.angular.z))
+
+        def on_ball(msg: PointStamped) -> None:
+            self.ball[round(stamp(msg), 6)] = (msg.point.x, msg.point.y)
+
+        def on_cmd(msg: Twist) -> None:
+            self.commands.append((self.now, msg.linear.x, msg.angular.z))
+
+        def on_detection(msg: PointStamped) -> None:
+            self.detections.append(stamp(msg))
+        self.node.create_subscription(Clock, 'clock', on_clock, qos)
+        self.node.create_subscription(Odometry, 'sim/ground_truth/odom', on_truth, qos)
+        self.node.create_subscription(PointStamped, 'sim/ground_truth/ball', on_ball, qos)
+        self.node.create_subscription(Twist, 'cmd_vel', on_cmd, 10)
+        self.node.create_subscription(PointStamped, 'ball/detection', on_detection, qos)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop.is_set() and self.context.ok():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        import rclpy
+        self._stop.set()
+        self.thread.join(timeout=5.0)
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def _sim_command(scenario_file: Path, seed: int, output: Path, rtf: float) -> list[str]:
+    args = ['--scenario', str(scenario_file), '--seed', str(seed), '--output', str(output),
+            '--no-video', '--real-time-factor', f'{rtf:g}']
+    ros2 = shutil.which('ros2')
+    if ros2:
+        return [ros2, 'run', 'follower_bringup', 'sim'] + args
+    return [sys.executable, '-m', 'follower_bringup.sim'] + args
+
+
+def run_ros(spec: suite.RunSpec, work: Path, *, domain_id: int, real_time_factor: float = 1.0,
+            timeout: float = 600.0) -> dict[str, Any]:
+    """One MLP run through the full ROS graph (separate processes, simulated time)."""
+    if spec.policy != 'mlp' or spec.time_step != 0.5:
+        raise ValueError('the ROS graph runs the shipped MLP at the planner default 0.5 s')
+    scenario = suite.spec_scenario(spec)
+    name = spec.key.replace(':', '_')
+    scenario_file = suite.write_scenario(scenario, work / f'{name}.yaml')
+    output = work / name
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+    recorder = _Recorder(domain_id)
+    started = time.monotonic()
+    try:
+        process = subprocess.run(_sim_command(scenario_file, spec.world_seed, output,
+                                              real_time_factor),
+                                 env=env, capture_output=True, text=True, timeout=timeout)
+    finally:
+        time.sleep(0.5)        # the last messages in flight
+        recorder.close()
+    wall = time.monotonic() - started
+    summary_file = output / 'summary.json'
+    if process.returncode != 0 or not summary_file.is_file():
+        raise RuntimeError(f'ROS run {spec.key} failed (exit {process.returncode}): '
+                           f'{process.stderr[-2000:]}')
+    summary = json.loads(summary_file.read_text(encoding='utf-8'))
+    truth = np.array(sorted(recorder.truth))
+    ball = np.array([recorder.ball.get(round(t, 6), (np.nan, np.nan)) for t in truth[:, 0]])
+    keep = np.isfinite(ball[:, 0])
+    truth, ball = truth[keep], ball[keep]
+    commands = np.array(recorder.commands).reshape(-1, 3)
+    duration = float(summary['duration'])
+    periods = int(duration // spec.time_step)
+    detections = np.asarray(recorder.detections)
+    seen = np.array([np.any((detections > (k - 1) * spec.time_step)
+                            & (detections <= k * spec.time_step))
+                     for k in range(1, periods + 1)], dtype=bool)
+    trace = suite.RunTrace(
+        time=truth[:, 0], x=truth[:, 1], y=truth[:, 2], v=truth[:, 4], omega=truth[:, 5],
+        ball_x=ball[:, 0], ball_y=ball[:, 1], command_time=commands[:, 0],
+        command_v=commands[:, 1], command_omega=commands[:, 2], seen=seen,
+        seen_period=spec.time_step, collisions=int(summary['collisions']),
+        min_clearance=float(summary['min_clearance']),
+        path_length=float(summary['path_length']), theta=truth[:, 3])
+    result: dict[str, Any] = {'key': spec.key, 'policy': spec.policy, 'scenario': spec.scenario,
+                              'world_seed': spec.world_seed, 'time_step': spec.time_step,
+                              'runner': 'ros_graph', 'wall_seconds': wall}
+    result.update(suite.metrics(trace, suite.designed_following_distance(scenario)))
+    result.update(suite.rule_reaction(scenario, trace))
+    return result
+
+
+# ----------------------------------------------------------------------------- command line
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog='benchmark', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--policies', default=','.join(suite.POLICIES),
+                        help='comma-separated, of ' + ', '.join(suite.POLICIES))
+    parser.add_argument('--world-seeds', default='1,2,3,4,5',
+                        help='world seeds of every shipped scenario')
+    parser.add_argument('--random', type=int, default=100,
+                        help='random scenarios from the reserved seeds (90000 on)')
+    parser.add_argument('--random-world-seeds', default='1',
+                        help='world seeds of every random scenario')
+    parser.add_argument('--shipped', default=','.join(suite.SHIPPED_SCENARIOS),
+                        help='shipped scenarios to run (comma-separated, empty: none)')
+    parser.add_argument('--workers', type=int, default=2, help='local worker processes')
+    parser.add_argument('--ray-address', default=None,
+                        help="run on Ray: 'auto', 'ray://host:port', or 'local' (new local "
+                             'instance); needs the optional ray package')
+    parser.add_argument('--ros-subset', default=','.join(ROS_SUBSET),
+                        help='scenario:seed runs of the MLP through the ROS graph '
+                             '(empty: none)')
+    parser.add_argument('--real-time-factor', type=float, default=1.0,
+                        help='of the ROS graph runs')
+    parser.add_argument('--period-study', action='store_true',
+                        help='instead of the suite: the MLP at each planning period of '
+                             '--periods on the shipped scenarios and --random scenarios')
+    parser.add_argument('--periods', default=','.join(f'{p:g}' for p in PERIODS))
+    parser.add_argument('--replay', default=None, help='policy:scenario:seed[:time_step]')
+    parser.add_argument('--ros', action='store_true', help='with --replay: through ROS')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='JSON path (default bench/results/benchmark.json, '
+                             'planning_period.json with --period-study)')
+    parser.add_argument('--no-progress', action='store_true')
+    return parser
+
+
+def _ints(text: str) -> list[int]:
+    return [int(s) for s in text.split(',') if s.strip()]
+
+
+def _domain() -> int:
+    return int(os.environ.get('ROS_DOMAIN_ID', str(1 + os.getpid() % 100)))
+
+
+def replay(args: argparse.Namespace) -> int:
+    """Run one key again and print its figures."""
+    spec = parse_key(args.replay, model_paths())
+    if args.ros:
+        with tempfile.TemporaryDirectory(prefix='benchmark-') as work:
+            result = run_ros(spec, Path(work), domain_id=_domain(),
+                             real_time_factor=args.real_time_factor)
+    else:
+        result = suite.run_spec(spec)
+    print(json.dumps(result, indent=1))
+    return 0 if result['success'] else 3
+
+
+def run_ros_subset(keys: list[str], paths: dict[str, str], rtf: float,
+                   progress: bool) -> list[dict[str, Any]]:
+    """The ROS graph subset, one run at a time (each is 5 processes)."""
+    from tqdm import tqdm
+    results = []
+    with tempfile.TemporaryDirectory(prefix='benchmark-ros-') as work:
+        for key in tqdm(keys, desc='ros graph', unit='run', disable=None if progress else True):
+            spec = parse_key(f'mlp:{key}:0.5', paths)
+            try:
+                results.append(run_ros(spec, Path(work), domain_id=_domain(),
+                                       real_time_factor=rtf))
+            except (RuntimeError, subprocess.TimeoutExpired) as error:
+                print(f'benchmark: {error}', file=sys.stderr)
+                results.append({'key': spec.key, 'runner': 'ros_graph', 'error': str(error),
+                                'success': False})
+    return results
+
+
+def compare(closed: list[dict[str, Any]], ros: list[dict[str, Any]]) -> dict[str, Any]:
+    """The ROS graph runs against the same runs of the closed loop."""
+    by_key = {r['key']: r for r in closed}
+    rows = []
+    for r in ros:
+        c = by_key.get(r['key'])
+        if c is None or 'error' in r:
+            continue
+        rows.append({'key': r['key'], 'success_closed_loop': c['success'],
+                     'success_ros': r['success'],
+                     'min_clearance_closed_loop': c['min_clearance'],
+                     'min_clearance_ros': r['min_clearance'],
+                     'final_distance_closed_loop': c['final_distance'],
+                     'final_distance_ros': r['final_distance'],
+                     'path_length_closed_loop': c['path_length'],
+                     'path_length_ros': r['path_length'],
+                     'reaction_rule_closed_loop': c.get('reaction_time_rule'),
+                     'reaction_rule_ros': r.get('reaction_time_rule')})
+    agree = sum(row['success_closed_loop'] == row['success_ros'] for row in rows)
+    return {'runs': len(rows), 'success_agreement': agree,
+            'agreement_rate': agree / len(rows) if rows else None, 'rows': rows}
+
+
+def comparison_table(comparison: dict[str, Any]) -> str:
+    lines = ['| run | success loop / ROS | min clearance loop / ROS (m) | final distance loop / '
+             'ROS (m) | path loop / ROS (m) |', '|---|---|---|---|---|']
+    for row in comparison['rows']:
+        lines.append(f"| {row['key']} | {row['success_closed_loop']} / {row['success_ros']} "
+                     f"| {row['min_clearance_closed_loop']:.3f} / {row['min_clearance_ros']:.3f} "
+                     f"| {row['final_distance_closed_loop']:.3f} / "
+                     f"{row['final_distance_ros']:.3f} "
+                     f"| {row['path_length_closed_loop']:.2f} / {row['path_length_ros']:.2f} |")
+    return '\n'.join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``benchmark``."""
+    args = build_parser().parse_args(argv)
+    progress = not args.no_progress
+    try:
+        if args.replay:
+            return replay(args)
+        paths = model_paths()
+        policies = [p for p in args.policies.split(',') if p]
+        shipped = [s for s in args.shipped.split(',') if s]
+        if args.period_study:
+            specs = []
+            for period in (float(p) for p in args.periods.split(',') if p):
+                specs += suite.suite_specs(['mlp'], world_seeds=_ints(args.world_seeds),
+                                           random_count=args.random, shipped=shipped,
+                                           random_world_seeds=_ints(args.random_world_seeds),
+                                           time_step=period, model_paths=paths)
+        else:
+            specs = suite.suite_specs(policies, world_seeds=_ints(args.world_seeds),
+                                      random_count=args.random, shipped=shipped,
+                                      random_world_seeds=_ints(args.random_world_seeds),
+                                      model_paths=paths)
+        started = time.perf_counter()
+        results = suite.run_specs(specs, workers=args.workers, ray_address=args.ray_address,
+                                  progress=progress)
+        wall = time.perf_counter() - started
+        summary = suite.summarise(results)
+        ros_results: list[dict[str, Any]] = []
+        ros_keys = [k for k in args.ros_subset.split(',') if k] if not args.period_study \
+            else []
+        ros_wall = 0.0
+        if ros_keys:
+            started = time.perf_counter()
+            ros_results = run_ros_subset(ros_keys, paths, args.real_time_factor, progress)
+            ros_wall = time.perf_counter() - started
+    except (ValueError, FileNotFoundError, ImportError) as error:
+        print(f'benchmark: {error}', file=sys.stderr)
+        return 1
+    name = 'planning_period' if args.period_study else 'benchmark'
+    out = args.out or RESULTS / f'{name}.json'
+    failures = [{'key': r['key'], 'command': replay_command(parse_key(r['key'], paths))}
+                for r in results if not r['success']]
+    document: dict[str, Any] = {
+        'command_line': ['benchmark'] + list(sys.argv[1:] if argv is None else argv),
+        'workers': args.workers, 'ray_address': args.ray_address,
+        'closed_loop_wall_seconds': wall, 'ros_graph_wall_seconds': ros_wall,
+        'definitions': {'distance_tolerance_m': suite.DISTANCE_TOLERANCE,
+                        'rest_speed_mps': suite.REST_SPEED, 'lost_limit_s': suite.LOST_LIMIT,
+                        'reaction_zone_m': suite.REACTION_ZONE,
+                        'random_seeds': 'evaluation_suite.reserved_random_seeds'},
+        'summary': summary, 'failures': failures, 'runs': results}
+    table = suite.markdown_table(summary)
+    text = [f'# {name}', '', table, '']
+    if ros_results:
+        ros_summary = suite.summarise([r for r in ros_results if 'error' not in r])
+        comparison = compare(results, ros_results)
+        ros_failures = [{'key': r['key'], 'command': replay_command(
+            parse_key(r['key'], paths), ros=True)} for r in ros_results if not r['success']]
+        document.update(ros_graph={'summary': ros_summary, 'comparison': comparison,
+                                   'failures': ros_failures, 'runs': ros_results})
+        text += ['## ROS graph subset (MLP, separate processes, simulated time)', '',
+                 suite.markdown_table({'mlp (ROS graph, reaction by rule)': s
+                                       for s in ros_summary.values()}),
+                 '', f"success agrees with the closed loop on {comparison['success_agreement']}"
+                 f"/{comparison['runs']} shared runs", '', comparison_table(comparison), '']
+        failures += ros_failures
+    text += ['## failed runs', ''] + [f"- `{f['command']}`" for f in failures] + ['']
+    markdown = '\n'.join(text)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(document, indent=1), encoding='utf-8')
+    out.with_suffix('.md').write_text(markdown, encoding='utf-8')
+    print(markdown)
+    print(f'{len(results)} closed-loop runs in {wall:.0f} s wall ({args.workers} workers), '
+          f'{len(ros_results)} ROS graph runs in {ros_wall:.0f} s; saved {out} and '
+          f"{out.with_suffix('.md')}")
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
