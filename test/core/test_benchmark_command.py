@@ -1,0 +1,63 @@
+"""The benchmark and generate_dataset commands: JSON, table, replayable failures, workers."""
+import json
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from follower_core.datasets import load_dataset
+from follower_planner import generate_dataset
+
+
+ROOT = Path(__file__).resolve().parents[2]
+# what `ros2 run follower_planner benchmark` starts
+EXE = ROOT / 'install' / 'follower_planner' / 'lib' / 'follower_planner' / 'benchmark'
+
+
+def run(*args: str, timeout: float = 900.0) -> subprocess.CompletedProcess:
+    assert EXE.exists(), 'the benchmark console script is not installed (bash scripts/setup.sh)'
+    return subprocess.run([str(EXE), *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.slow
+def test_benchmark_writes_json_and_table_and_each_failure_replays(tmp_path):
+    out = tmp_path / 'bench.json'
+    done = run('--policies', 'demonstrator,follow_only', '--shipped', 'sudden_obstacle',
+               '--world-seeds', '1', '--random', '1', '--ros-subset', '', '--workers', '2',
+               '--no-progress', '--out', str(out))
+    assert done.returncode == 0, done.stderr[-3000:]
+    document = json.loads(out.read_text())
+    assert {r['key'] for r in document['runs']} == {
+        'demonstrator:sudden_obstacle:1:0.5', 'demonstrator:random:90000:1:0.5',
+        'follow_only:sudden_obstacle:1:0.5', 'follow_only:random:90000:1:0.5'}
+    summary = document['summary']
+    assert summary['demonstrator']['runs'] == 2 and summary['follow_only']['runs'] == 2
+    assert '| follow_only |' in done.stdout and '| demonstrator |' in done.stdout
+    assert out.with_suffix('.md').read_text().startswith('# benchmark')
+    failed = {f['key']: f['command'] for f in document['failures']}
+    assert 'follow_only:sudden_obstacle:1:0.5' in failed      # drives into the box
+    command = failed['follow_only:sudden_obstacle:1:0.5'].split()
+    assert command[0] == 'benchmark' and f'`{" ".join(command)}`' in done.stdout
+    again = run(*command[1:])
+    assert again.returncode == 3, again.stderr[-2000:]        # the replay fails again
+    replayed = json.loads(again.stdout)
+    original = next(r for r in document['runs'] if r['key'] == replayed['key'])
+    assert replayed == original
+
+
+def test_benchmark_rejects_an_unknown_policy():
+    done = run('--policies', 'telepathy', '--random', '0', '--ros-subset', '')
+    assert done.returncode == 1 and 'unknown policy' in done.stderr
+
+
+SMALL = ['--rows', '60', '--dagger-rounds', '0', '--seed', '5', '--no-progress']
+
+
+@pytest.mark.slow
+def test_generate_dataset_gives_the_same_rows_for_any_number_of_workers(tmp_path):
+    one, two = tmp_path / 'one.csv', tmp_path / 'two.csv'
+    assert generate_dataset.main(SMALL + ['--out', str(one)]) == 0
+    assert generate_dataset.main(SMALL + ['--workers', '2', '--out', str(two)]) == 0
+    a, b = load_dataset(one), load_dataset(two)
+    assert a.rows >= 60 and (a.X == b.X).all() and (a.y == b.y).all()
+    assert (a.episode == b.episode).all()
