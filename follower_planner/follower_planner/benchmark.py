@@ -96,6 +96,8 @@ class _Recorder:
         self.truth: list[tuple[float, ...]] = []
         self.ball: dict[float, tuple[float, float]] = {}
         self.commands: list[tuple[float, float, float]] = []
+        self.controlled: list[tuple[float, float, float]] = []
+        self.odometry: list[tuple[float, ...]] = []
         self.detections: list[float] = []
         qos = qos_profile_sensor_data
 
@@ -117,12 +119,23 @@ class _Recorder:
         def on_cmd(msg: Twist) -> None:
             self.commands.append((self.now, msg.linear.x, msg.angular.z))
 
+        def on_controlled(msg: Twist) -> None:
+            self.controlled.append((self.now, msg.linear.x, msg.angular.z))
+
+        def on_odom(msg: Odometry) -> None:
+            q = msg.pose.pose.orientation
+            self.odometry.append((stamp(msg), msg.pose.pose.position.x,
+                                  msg.pose.pose.position.y, 2.0 * np.arctan2(q.z, q.w),
+                                  msg.twist.twist.linear.x, msg.twist.twist.angular.z))
+
         def on_detection(msg: PointStamped) -> None:
             self.detections.append(stamp(msg))
         self.node.create_subscription(Clock, 'clock', on_clock, qos)
         self.node.create_subscription(Odometry, 'sim/ground_truth/odom', on_truth, qos)
         self.node.create_subscription(PointStamped, 'sim/ground_truth/ball', on_ball, qos)
         self.node.create_subscription(Twist, 'cmd_vel', on_cmd, 10)
+        self.node.create_subscription(Twist, 'cmd_vel_controlled', on_controlled, 10)
+        self.node.create_subscription(Odometry, 'odom', on_odom, qos)
         self.node.create_subscription(PointStamped, 'ball/detection', on_detection, qos)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -153,8 +166,13 @@ def _sim_command(scenario_file: Path, seed: int, output: Path, rtf: float) -> li
 
 
 def run_ros(spec: suite.RunSpec, work: Path, *, domain_id: int, real_time_factor: float = 1.0,
-            timeout: float = 600.0) -> dict[str, Any]:
-    """One MLP run through the full ROS graph (separate processes, simulated time)."""
+            timeout: float = 600.0, keep_topics: bool = False) -> dict[str, Any]:
+    """One MLP run through the full ROS graph (separate processes, simulated time).
+
+    ``keep_topics`` adds the recorded series under 'topics' (lists of rows: truth
+    [t, x, y, theta, v, omega], ball [t, x, y], odom [t, x, y, theta, v, omega] in the odom
+    frame, cmd_vel and cmd_vel_controlled [t, v, omega], detection stamps).
+    """
     if spec.policy != 'mlp' or spec.time_step != 0.5:
         raise ValueError('the ROS graph runs the shipped MLP at the planner default 0.5 s')
     scenario = suite.spec_scenario(spec)
@@ -200,6 +218,13 @@ def run_ros(spec: suite.RunSpec, work: Path, *, domain_id: int, real_time_factor
                               'runner': 'ros_graph', 'wall_seconds': wall}
     result.update(suite.metrics(trace, suite.designed_following_distance(scenario)))
     result.update(suite.rule_reaction(scenario, trace))
+    if keep_topics:
+        result['topics'] = {
+            'truth': truth.tolist(),
+            'ball': np.column_stack([truth[:, 0], ball]).tolist(),
+            'odom': sorted(recorder.odometry), 'cmd_vel': commands.tolist(),
+            'cmd_vel_controlled': recorder.controlled, 'detections': detections.tolist(),
+            'robot_start': list(scenario.robot_start)}
     return result
 
 
