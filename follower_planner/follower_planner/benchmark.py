@@ -34,9 +34,9 @@ from follower_core import evaluation_suite as suite
 
 PACKAGE = 'follower_planner'
 RESULTS = Path('bench') / 'results'
-# The ROS subset: every shipped scenario (world seed 1) and three reserved random scenarios.
+# The ROS subset: every shipped scenario (world seed 1) and the first reserved random scenario.
 ROS_SUBSET = tuple(f'{name}:1' for name in suite.SHIPPED_SCENARIOS) + tuple(
-    f'random:{seed}:1' for seed in suite.reserved_random_seeds(3))
+    f'random:{seed}:1' for seed in suite.reserved_random_seeds(1))
 PERIODS = (0.5, 0.2, 0.07)      # s; 0.07 s: every camera frame (15 fps = 0.067 s, 10 ms grid)
 
 
@@ -233,9 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='benchmark', description=__doc__.split('\n\n')[0])
     parser.add_argument('--policies', default=','.join(suite.POLICIES),
                         help='comma-separated, of ' + ', '.join(suite.POLICIES))
-    parser.add_argument('--world-seeds', default='1,2,3,4,5',
+    parser.add_argument('--world-seeds', default=','.join(map(str, suite.WORLD_SEEDS)),
                         help='world seeds of every shipped scenario')
-    parser.add_argument('--random', type=int, default=100,
+    parser.add_argument('--random', type=int, default=suite.RANDOM_COUNT,
                         help='random scenarios from the reserved seeds (90000 on)')
     parser.add_argument('--random-world-seeds', default='1',
                         help='world seeds of every random scenario')

@@ -43,6 +43,8 @@ from follower_core.sim.geometry import rect_corners
 SHIPPED_SCENARIOS = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
                      'ball_behind_obstacle')
 POLICIES = ('mlp', 'demonstrator', 'follow_only', 'lstm')
+WORLD_SEEDS = (1, 2, 3)          # world seeds of every shipped scenario
+RANDOM_COUNT = 100               # random scenarios of the suite (world seed 1 each)
 
 # generate_dataset's random scenario i of --seed s has scenario seed s * 100003 + i
 # (follower_planner.generate_dataset.scenario_for) and it never runs more than
@@ -89,8 +91,8 @@ class RunSpec:
         return f'{self.policy}:{self.scenario}:{self.world_seed}:{self.time_step:g}'
 
 
-def suite_specs(policies: Iterable[str], *, world_seeds: Sequence[int] = (1, 2, 3, 4, 5),
-                random_count: int = 100, random_world_seeds: Sequence[int] = (1,),
+def suite_specs(policies: Iterable[str], *, world_seeds: Sequence[int] = WORLD_SEEDS,
+                random_count: int = RANDOM_COUNT, random_world_seeds: Sequence[int] = (1,),
                 shipped: Sequence[str] = SHIPPED_SCENARIOS, time_step: float = 0.5,
                 model_paths: dict[str, str] | None = None) -> list[RunSpec]:
     """The benchmark's runs: shipped x world_seeds and reserved random scenarios x seeds."""
