@@ -239,6 +239,13 @@ def build_parser() -> argparse.ArgumentParser:
                         help='random scenarios from the reserved seeds (90000 on)')
     parser.add_argument('--random-world-seeds', default='1',
                         help='world seeds of every random scenario')
+    parser.add_argument('--baseline-random', type=int, default=None,
+                        help='random scenarios for the policies other than mlp (default: '
+                             '--random; the first ones of the same reserved seeds)')
+    parser.add_argument('--cache', type=Path, default=None,
+                        help='JSON-lines file of finished runs: runs found there are not run '
+                             'again, new ones are appended (resume, or split a suite over '
+                             'several invocations)')
     parser.add_argument('--shipped', default=','.join(suite.SHIPPED_SCENARIOS),
                         help='shipped scenarios to run (comma-separated, empty: none)')
     parser.add_argument('--workers', type=int, default=2, help='local worker processes')
@@ -284,21 +291,46 @@ def replay(args: argparse.Namespace) -> int:
     return 0 if result['success'] else 3
 
 
-def run_ros_subset(keys: list[str], paths: dict[str, str], rtf: float,
-                   progress: bool) -> list[dict[str, Any]]:
+def _read_cache(path: Path | None) -> dict[str, dict[str, Any]]:
+    """Finished runs of a --cache file by key ('ros_graph/' + key for ROS graph runs)."""
+    cache: dict[str, dict[str, Any]] = {}
+    if path is not None and path.is_file():
+        for line in path.read_text(encoding='utf-8').splitlines():
+            if line.strip():
+                result = json.loads(line)
+                prefix = 'ros_graph/' if result.get('runner') == 'ros_graph' else ''
+                cache[prefix + result['key']] = result
+    return cache
+
+
+def _append_cache(path: Path | None, result: dict[str, Any]) -> None:
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with path.open('a', encoding='utf-8') as stream:
+            stream.write(json.dumps(result) + '\n')
+
+
+def run_ros_subset(keys: list[str], paths: dict[str, str], rtf: float, progress: bool,
+                   cache_file: Path | None = None) -> list[dict[str, Any]]:
     """The ROS graph subset, one run at a time (each is 5 processes)."""
     from tqdm import tqdm
+    cache = _read_cache(cache_file)
     results = []
     with tempfile.TemporaryDirectory(prefix='benchmark-ros-') as work:
         for key in tqdm(keys, desc='ros graph', unit='run', disable=None if progress else True):
             spec = parse_key(f'mlp:{key}:0.5', paths)
+            cached = cache.get('ros_graph/' + spec.key)
+            if cached is not None and 'error' not in cached:
+                results.append(cached)
+                continue
             try:
-                results.append(run_ros(spec, Path(work), domain_id=_domain(),
-                                       real_time_factor=rtf))
+                result = run_ros(spec, Path(work), domain_id=_domain(), real_time_factor=rtf)
+                _append_cache(cache_file, result)
             except (RuntimeError, subprocess.TimeoutExpired) as error:
                 print(f'benchmark: {error}', file=sys.stderr)
-                results.append({'key': spec.key, 'runner': 'ros_graph', 'error': str(error),
-                                'success': False})
+                result = {'key': spec.key, 'runner': 'ros_graph', 'error': str(error),
+                          'success': False}
+            results.append(result)
     return results
 
 
@@ -355,14 +387,23 @@ def main(argv: list[str] | None = None) -> int:
                                            random_world_seeds=_ints(args.random_world_seeds),
                                            time_step=period, model_paths=paths)
         else:
-            specs = suite.suite_specs(policies, world_seeds=_ints(args.world_seeds),
-                                      random_count=args.random, shipped=shipped,
-                                      random_world_seeds=_ints(args.random_world_seeds),
-                                      model_paths=paths)
+            specs = []
+            for policy in policies:
+                count = args.random if policy == 'mlp' or args.baseline_random is None \
+                    else args.baseline_random
+                specs += suite.suite_specs([policy], world_seeds=_ints(args.world_seeds),
+                                           random_count=count, shipped=shipped,
+                                           random_world_seeds=_ints(args.random_world_seeds),
+                                           model_paths=paths)
+        cache = _read_cache(args.cache)
+        todo = [spec for spec in specs if spec.key not in cache]
         started = time.perf_counter()
-        results = suite.run_specs(specs, workers=args.workers, ray_address=args.ray_address,
-                                  progress=progress)
+        new = suite.run_specs(todo, workers=args.workers, ray_address=args.ray_address,
+                              progress=progress,
+                              on_result=lambda r: _append_cache(args.cache, r))
         wall = time.perf_counter() - started
+        done = {r['key']: r for r in new}
+        results = [cache.get(spec.key) or done[spec.key] for spec in specs]
         summary = suite.summarise(results)
         ros_results: list[dict[str, Any]] = []
         ros_keys = [k for k in args.ros_subset.split(',') if k] if not args.period_study \
@@ -370,7 +411,8 @@ def main(argv: list[str] | None = None) -> int:
         ros_wall = 0.0
         if ros_keys:
             started = time.perf_counter()
-            ros_results = run_ros_subset(ros_keys, paths, args.real_time_factor, progress)
+            ros_results = run_ros_subset(ros_keys, paths, args.real_time_factor, progress,
+                                         args.cache)
             ros_wall = time.perf_counter() - started
     except (ValueError, FileNotFoundError, ImportError) as error:
         print(f'benchmark: {error}', file=sys.stderr)
@@ -383,6 +425,7 @@ def main(argv: list[str] | None = None) -> int:
         'command_line': ['benchmark'] + list(sys.argv[1:] if argv is None else argv),
         'workers': args.workers, 'ray_address': args.ray_address,
         'closed_loop_wall_seconds': wall, 'ros_graph_wall_seconds': ros_wall,
+        'runs_from_cache': len(results) - len(new),
         'definitions': {'distance_tolerance_m': suite.DISTANCE_TOLERANCE,
                         'rest_speed_mps': suite.REST_SPEED, 'lost_limit_s': suite.LOST_LIMIT,
                         'reaction_zone_m': suite.REACTION_ZONE,
@@ -409,7 +452,8 @@ def main(argv: list[str] | None = None) -> int:
     out.write_text(json.dumps(document, indent=1), encoding='utf-8')
     out.with_suffix('.md').write_text(markdown, encoding='utf-8')
     print(markdown)
-    print(f'{len(results)} closed-loop runs in {wall:.0f} s wall ({args.workers} workers), '
+    print(f'{len(results)} closed-loop runs ({len(new)} run now, the rest from --cache) in '
+          f'{wall:.0f} s wall ({args.workers} workers), '
           f'{len(ros_results)} ROS graph runs in {ros_wall:.0f} s; saved {out} and '
           f"{out.with_suffix('.md')}")
     return 0

@@ -401,16 +401,25 @@ def rule_reaction(scenario: Scenario, trace: RunTrace) -> dict[str, Any]:
 
 
 def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, ray_address: str | None = None,
-              progress: bool = True, desc: str = 'benchmark') -> list[dict[str, Any]]:
+              progress: bool = True, desc: str = 'benchmark',
+              on_result: Callable[[dict[str, Any]], None] | None = None
+              ) -> list[dict[str, Any]]:
     """Run every spec; results in the order of ``specs`` whatever the parallelism.
 
     ``workers`` > 1 uses a local process pool; ``ray_address`` (e.g. 'auto', 'ray://host:10001'
     or 'local' for a new local instance) sends the runs to a Ray cluster instead; the workers
-    there need follower_core importable.
+    there need follower_core importable. ``on_result`` sees each result as it arrives (to keep
+    a cache of finished runs).
     """
     from tqdm import tqdm
     bar = tqdm(total=len(specs), desc=desc, unit='run', disable=None if progress else True)
     results: list[dict[str, Any] | None] = [None] * len(specs)
+
+    def finish(index: int, result: dict[str, Any]) -> None:
+        results[index] = result
+        if on_result is not None:
+            on_result(result)
+        bar.update(1)
     try:
         if ray_address:
             import ray
@@ -424,19 +433,16 @@ def run_specs(specs: Sequence[RunSpec], *, workers: int = 1, ray_address: str | 
             while pending:
                 done, _ = ray.wait(list(pending), num_returns=1)
                 for ref in done:
-                    results[pending.pop(ref)] = ray.get(ref)
-                    bar.update(1)
+                    finish(pending.pop(ref), ray.get(ref))
         elif workers > 1:
             from concurrent.futures import ProcessPoolExecutor, as_completed
             with ProcessPoolExecutor(max_workers=workers) as pool:
                 futures = {pool.submit(run_spec, spec): i for i, spec in enumerate(specs)}
                 for future in as_completed(futures):
-                    results[futures[future]] = future.result()
-                    bar.update(1)
+                    finish(futures[future], future.result())
         else:
             for i, spec in enumerate(specs):
-                results[i] = run_spec(spec)
-                bar.update(1)
+                finish(i, run_spec(spec))
     finally:
         bar.close()
     return [r for r in results if r is not None]
