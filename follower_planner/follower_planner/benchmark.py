@@ -242,6 +242,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--baseline-random', type=int, default=None,
                         help='random scenarios for the policies other than mlp (default: '
                              '--random; the first ones of the same reserved seeds)')
+    parser.add_argument('--baseline-world-seeds', default=None,
+                        help='world seeds of the shipped scenarios for the policies other than '
+                             'mlp (default: --world-seeds)')
     parser.add_argument('--cache', type=Path, default=None,
                         help='JSON-lines file of finished runs: runs found there are not run '
                              'again, new ones are appended (resume, or split a suite over '
@@ -391,7 +394,9 @@ def main(argv: list[str] | None = None) -> int:
             for policy in policies:
                 count = args.random if policy == 'mlp' or args.baseline_random is None \
                     else args.baseline_random
-                specs += suite.suite_specs([policy], world_seeds=_ints(args.world_seeds),
+                seeds = args.world_seeds if policy == 'mlp' or not args.baseline_world_seeds \
+                    else args.baseline_world_seeds
+                specs += suite.suite_specs([policy], world_seeds=_ints(seeds),
                                            random_count=count, shipped=shipped,
                                            random_world_seeds=_ints(args.random_world_seeds),
                                            model_paths=paths)
