@@ -20,8 +20,9 @@ Success of a run (all of):
   * no collision;
   * the ball never out of the detector's sight longer than ``LOST_LIMIT`` s in one stretch.
 
-Reaction time to a sudden obstacle (one that appears within ``REACTION_ZONE`` m ahead of the
-robot): the same run is repeated without that obstacle (same seed: everything before its
+Reaction time to a sudden obstacle (one that appears in the robot's way: part of it less than
+``REACTION_ZONE`` m ahead and within ``CORRIDOR_HALF_WIDTH`` m of the robot's heading line): the
+same run is repeated without that obstacle (same seed: everything before its
 appearance is identical); the reaction is the first planner command after the appearance that
 is slower (``REACTION_DV``) or turns away from it (``REACTION_DOMEGA``) compared with the run
 without it. The time is from the appearance to that command.
@@ -58,7 +59,8 @@ RANDOM_SEED_OFFSET = 90000
 DISTANCE_TOLERANCE = 0.10    # m, |final distance - designed following distance|
 REST_SPEED = 0.03            # m/s, |final true v| below this counts as at rest
 LOST_LIMIT = 4.0             # s, longest stretch without a detection allowed in a success
-REACTION_ZONE = 0.8          # m, a sudden obstacle this close ahead needs a reaction
+REACTION_ZONE = 0.8          # m, a sudden obstacle this close ahead needs a reaction ...
+CORRIDOR_HALF_WIDTH = 0.25   # m, ... when some of it is this close to the robot's heading line
 REACTION_DV = 0.02           # m/s slower than without the obstacle
 REACTION_DOMEGA = 0.10       # rad/s turned away compared with the run without the obstacle
 
@@ -247,18 +249,25 @@ def sudden_obstacles(scenario: Scenario) -> list[int]:
 
 def obstacle_ahead(pose: tuple[float, float, float], obstacle: Any, t: float
                    ) -> tuple[float, float]:
-    """(distance m, lateral offset m, + left) of the obstacle's nearest corner/centre in the
-    robot frame at time t; distance inf when it is behind the robot."""
+    """(distance m, lateral offset m, + left) of an obstacle in the robot's way at time t.
+
+    The distance is the smallest forward distance of the obstacle's outline inside the corridor
+    of ``CORRIDOR_HALF_WIDTH`` along the robot's heading (inf when none of it is there); the
+    lateral offset is its centre's, in the robot frame.
+    """
     corners = rect_corners(*obstacle.rect_at(t))
-    points = np.vstack([corners, np.mean(corners, axis=0)])
+    fractions = np.linspace(0.0, 1.0, 21)[:, None, None]
+    edges = corners[None] + fractions * (np.roll(corners, -1, axis=0) - corners)[None]
+    points = np.vstack([edges.reshape(-1, 2), np.mean(corners, axis=0)])
     x, y, theta = pose
     c, s = math.cos(theta), math.sin(theta)
     rel = points - [x, y]
     forward = rel[:, 0] * c + rel[:, 1] * s
     lateral = -rel[:, 0] * s + rel[:, 1] * c
-    if np.all(forward <= 0):
-        return math.inf, 0.0
-    return float(np.min(np.hypot(forward, lateral))), float(lateral[-1])
+    inside = (forward > 0) & (np.abs(lateral) <= CORRIDOR_HALF_WIDTH)
+    if not np.any(inside):
+        return math.inf, float(lateral[-1])
+    return float(np.min(forward[inside])), float(lateral[-1])
 
 
 def reaction_time(command_time: np.ndarray, command: np.ndarray, free_command: np.ndarray,
