@@ -161,3 +161,16 @@ def test_summary_and_table_count_successes_and_name_failures():
     table = suite.markdown_table(summary)
     assert '| mlp | 2/3 (66.7 %) | 1 | 0.000 |' in table
     assert not math.isnan(summary['mlp']['min_clearance'])
+
+
+def test_an_obstacle_is_in_the_way_only_inside_the_corridor_ahead():
+    from follower_core.sim.scenario import Obstacle
+    wide = Obstacle(centre=(0.5, 0.0), size=(0.1, 0.6))          # across the path
+    side = Obstacle(centre=(0.5, 0.7), size=(0.2, 0.2))          # beside it
+    behind = Obstacle(centre=(-0.5, 0.0), size=(0.2, 0.2))
+    distance, lateral = suite.obstacle_ahead((0.0, 0.0, 0.0), wide, 0.0)
+    assert distance == pytest.approx(0.45) and abs(lateral) < 1e-9
+    assert suite.obstacle_ahead((0.0, 0.0, 0.0), side, 0.0)[0] == math.inf
+    assert suite.obstacle_ahead((0.0, 0.0, 0.0), behind, 0.0)[0] == math.inf
+    # turned towards it, the side obstacle is in the way
+    assert suite.obstacle_ahead((0.0, 0.0, math.atan2(0.7, 0.5)), side, 0.0)[0] < 0.8
