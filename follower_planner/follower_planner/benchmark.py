@@ -436,7 +436,7 @@ def main(argv: list[str] | None = None) -> int:
                         'reaction_zone_m': suite.REACTION_ZONE,
                         'random_seeds': 'evaluation_suite.reserved_random_seeds'},
         'summary': summary, 'failures': failures, 'runs': results}
-    table = suite.markdown_table(summary)
+    table = suite.markdown_table(summary, smoothness=args.period_study)
     text = [f'# {name}', '', table, '']
     if ros_results:
         ros_summary = suite.summarise([r for r in ros_results if 'error' not in r])

@@ -501,12 +501,17 @@ def _fmt(value: Any, pattern: str) -> str:
     return '-' if value is None else pattern.format(value)
 
 
-def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
-    """The summary as a Markdown table (one row per policy)."""
+def markdown_table(summary: dict[str, dict[str, Any]], smoothness: bool = False) -> str:
+    """The summary as a Markdown table (one row per policy); ``smoothness`` adds the commanded
+    omega's variation (rad/s per s) and the true angular acceleration's RMS (rad/s^2)."""
+    extra = ' omega command variation (rad/s/s) | angular accel RMS (rad/s^2) |' \
+        if smoothness else ''
     lines = ['| policy | success | collisions | min clearance (m) | path (m) | time to reach (s) '
-             '| follow dist mean / p95 (m) | out of view (s) | reaction mean / max (s) |',
-             '|---|---|---|---|---|---|---|---|---|']
+             '| follow dist mean / p95 (m) | out of view (s) | reaction mean / max (s) |' + extra,
+             '|---|---|---|---|---|---|---|---|---|' + ('---|---|' if smoothness else '')]
     for name, s in summary.items():
+        tail = (f" {_fmt(s['omega_command_variation_mean'], '{:.3f}')} "
+                f"| {_fmt(s['angular_acceleration_rms_mean'], '{:.2f}')} |") if smoothness else ''
         lines.append(
             f"| {name} | {s['success']}/{s['runs']} ({100 * s['success_rate']:.1f} %) "
             f"| {s['runs_with_collision']} | {s['min_clearance']:.3f} "
@@ -516,7 +521,7 @@ def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
             f"{_fmt(s['following_distance_p95'], '{:.2f}')} "
             f"| {_fmt(s['time_out_of_view_mean'], '{:.1f}')} "
             f"| {_fmt(s['reaction_time_mean'], '{:.2f}')} / "
-            f"{_fmt(s['reaction_time_max'], '{:.2f}')} ({s['sudden_runs']} runs) |")
+            f"{_fmt(s['reaction_time_max'], '{:.2f}')} ({s['sudden_runs']} runs) |" + tail)
     return '\n'.join(lines)
 
 
