@@ -61,6 +61,7 @@ REST_SPEED = 0.03            # m/s, |final true v| below this counts as at rest
 LOST_LIMIT = 4.0             # s, longest stretch without a detection allowed in a success
 REACTION_ZONE = 0.8          # m, a sudden obstacle this close ahead needs a reaction ...
 CORRIDOR_HALF_WIDTH = 0.25   # m, ... when some of it is this close to the robot's heading line
+SUDDEN_UNAVOIDABLE = 0.05    # m, a sudden obstacle appearing closer than this is unavoidable
 REACTION_DV = 0.02           # m/s slower than without the obstacle
 REACTION_DOMEGA = 0.10       # rad/s turned away compared with the run without the obstacle
 
@@ -474,8 +475,17 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     for name, rows in groups.items():
         reactions = [r.get('reaction_time') for r in rows if r.get('sudden_in_way')]
         measured = [t for t in reactions if t is not None]
+        unavoidable = [r for r in rows if r.get('sudden_in_way')
+                       and r.get('sudden_distance', math.inf) < SUDDEN_UNAVOIDABLE]
+        avoidable = [r for r in rows if r not in unavoidable]
         summary[name] = {
             'runs': len(rows),
+            # random_scenario places sudden obstacles without looking at the robot: some appear
+            # on top of it (closer than SUDDEN_UNAVOIDABLE), where no controller can react
+            'sudden_unavoidable_runs': len(unavoidable),
+            'success_avoidable': sum(r['success'] for r in avoidable),
+            'runs_avoidable': len(avoidable),
+            'runs_with_collision_avoidable': sum(r['collisions'] > 0 for r in avoidable),
             'success': sum(r['success'] for r in rows),
             'success_rate': sum(r['success'] for r in rows) / len(rows),
             'runs_with_collision': sum(r['collisions'] > 0 for r in rows),
