@@ -410,6 +410,13 @@ def main(argv: list[str] | None = None) -> int:
         done = {r['key']: r for r in new}
         results = [cache.get(spec.key) or done[spec.key] for spec in specs]
         summary = suite.summarise(results)
+        shared = {(r['scenario'], r['world_seed']) for r in results if r['policy'] != 'mlp'}
+        mlp_shared = [r for r in results if r['policy'] == 'mlp'
+                      and (r['scenario'], r['world_seed']) in shared]
+        if not args.period_study and mlp_shared and \
+                len(mlp_shared) < sum(r['policy'] == 'mlp' for r in results):
+            # the baselines ran fewer runs: the MLP on exactly those, for a like-for-like row
+            summary['mlp (baseline runs)'] = suite.summarise(mlp_shared)['mlp']
         ros_results: list[dict[str, Any]] = []
         ros_keys = [k for k in args.ros_subset.split(',') if k] if not args.period_study \
             else []
