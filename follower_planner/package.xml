@@ -10,7 +10,9 @@
   <exec_depend>follower_core</exec_depend>
   <exec_depend>follower_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <!-- optional, only for the benchmark on a Ray cluster: pip install ray -->
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -17,6 +17,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
 
+  <!-- optional, only for the benchmark on a Ray cluster (evaluation_suite): pip install ray -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -49,7 +49,10 @@ THIRD_PARTY: dict[str, tuple[str, str]] = {
 # PyPI-only libraries (no rosdep key): the package.xml must name their pip name in a comment
 # (what `pip install` to run), and requirements.txt must pin them.
 PIP_ONLY: dict[str, str] = {'rosbags': 'rosbags', 'foxglove': 'foxglove-sdk',
-                            'mcap': 'mcap', 'websockets': 'websockets'}
+                            'mcap': 'mcap', 'websockets': 'websockets', 'ray': 'ray'}
+# Optional PyPI libraries, imported only when asked for (benchmark --ray-address): named in
+# package.xml, not pinned in requirements.txt.
+OPTIONAL = frozenset({'ray'})
 # ROS 2 packages imported under their own name (their rosdep key is the package name).
 ROS_PACKAGES = frozenset({
     'rclpy', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'std_msgs',
@@ -146,7 +149,8 @@ def test_pip_only_libraries_are_named_in_package_xml_and_pinned(package):
     for module in sorted(set(modules) & set(PIP_ONLY)):
         pip_name = PIP_ONLY[module]
         assert pip_name in xml, f'{package}/package.xml: say "pip install {pip_name}" in a comment'
-        assert f'\n{pip_name}==' in pins, f'requirements.txt does not pin {pip_name}'
+        if module not in OPTIONAL:
+            assert f'\n{pip_name}==' in pins, f'requirements.txt does not pin {pip_name}'
 
 
 def test_tests_declare_pytest():
