@@ -58,6 +58,7 @@ def shipped_model(name: str) -> str:
 def model_paths() -> dict[str, str]:
     """Model file of each learned policy."""
     return {'mlp': shipped_model('default_planner.json'),
+            'mlp_unguarded': shipped_model('default_planner.json'),
             'lstm': shipped_model('lstm_planner.json')}
 
 

@@ -43,7 +43,11 @@ from follower_core.sim.geometry import rect_corners
 
 SHIPPED_SCENARIOS = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
                      'ball_behind_obstacle')
-POLICIES = ('mlp', 'demonstrator', 'follow_only', 'lstm')
+POLICIES = ('mlp', 'demonstrator', 'follow_only', 'lstm', 'mlp_unguarded')
+# Policies run without the planner's safety layer and lost-ball search: the follow-only
+# baseline (the related work without obstacle avoidance) and the bare MLP (what the layer
+# changes). Every other policy runs inside the planner node's loop with its defaults.
+UNGUARDED_POLICIES = frozenset({'follow_only', 'mlp_unguarded'})
 WORLD_SEEDS = (1, 2, 3)          # world seeds of every shipped scenario
 RANDOM_COUNT = 100               # random scenarios of the suite (world seed 1 each)
 
@@ -304,13 +308,19 @@ def make_policy(spec: RunSpec) -> Callable[[np.ndarray], tuple[float, float]]:
         return follow_only_policy()
     if not spec.model_path:
         raise ValueError(f'policy {spec.policy!r} needs a model_path')
-    if spec.policy == 'mlp':
+    if spec.policy in ('mlp', 'mlp_unguarded'):
         from follower_core.planner_model import PlannerModel
         return closed_loop.model_policy(PlannerModel.load(spec.model_path))
     if spec.policy == 'lstm':
         from follower_core.recurrent import LSTMPlannerModel
         return closed_loop.lstm_policy(LSTMPlannerModel.load(spec.model_path))
     raise ValueError(f'unknown policy {spec.policy!r}; known: {list(POLICIES)}')
+
+
+def guard_for(spec: RunSpec) -> Any:
+    """The planning-loop settings a run's policy runs with (planner_config.GUARDED/UNGUARDED)."""
+    from follower_core.planner_config import GUARDED, UNGUARDED
+    return UNGUARDED if spec.policy in UNGUARDED_POLICIES else GUARDED
 
 
 def episode_trace(episode: Any, scenario: Scenario) -> RunTrace:
@@ -332,7 +342,7 @@ def run_spec(spec: RunSpec, *, keep_trace: bool = False) -> dict[str, Any]:
     from follower_core.closed_loop import run_episode
     scenario = spec_scenario(spec)
     episode = run_episode(scenario, make_policy(spec), seed=spec.world_seed,
-                          time_step=spec.time_step, trace=True)
+                          time_step=spec.time_step, trace=True, guard=guard_for(spec))
     trace = episode_trace(episode, scenario)
     result: dict[str, Any] = {'key': spec.key, **dataclasses.asdict(spec)}
     result.pop('model_path')
@@ -363,7 +373,8 @@ def sudden_reaction(spec: RunSpec, scenario: Scenario, episode: Any) -> dict[str
             o for i, o in enumerate(scenario.obstacles) if i != index))
         end = min(scenario.duration, obstacle.appear_at + 3.0)
         counterfactual = run_episode(free, make_policy(spec), seed=spec.world_seed,
-                                     time_step=spec.time_step, duration=end)
+                                     time_step=spec.time_step, duration=end,
+                                     guard=guard_for(spec))
         contact = np.flatnonzero(episode.steps['collision'] > 0.5)
         until = float(episode.steps['time'][contact[0]]) if contact.size else math.inf
         out.update(sudden_in_way=True, sudden_distance=distance,

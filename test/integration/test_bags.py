@@ -161,7 +161,10 @@ def test_playing_the_camera_into_the_ball_detector_gives_the_recorded_detections
     assert clock_ns == sorted(clock_ns)
     bag_stamps = [stamp for topic, stamp, _ in read_rosbags(recorded)
                   if topic == '/camera/image_raw']
-    assert clock_ns[-1] == bag_stamps[-1] and clock_ns[0] <= bag_stamps[0] + 0.1e9
+    # The probe's /clock reader may match play's writer after the first ticks (discovery):
+    # the clock must end at the bag's last stamp and have run over most of its span.
+    assert clock_ns[-1] == bag_stamps[-1]
+    assert clock_ns[-1] - clock_ns[0] >= 0.5 * (bag_stamps[-1] - bag_stamps[0])
 
 
 def test_record_and_play_refuse_bad_command_lines(ros: RosHarness, recorded: Path) -> None:
