@@ -10,19 +10,26 @@ ball_detector:
     s_max:            255     # upper saturation limit, 0..255
     v_min:            50      # lower value (brightness) limit, 0..255
     v_max:            255     # upper value (brightness) limit, 0..255
-    morph_kernel:     5       # side of the elliptical open/close kernel in px, 1..31 (1 = off)
-    median_ksize:     5       # median filter aperture in px, odd 1..31 (1 = off)
+    morph_kernel:     3       # side of the elliptical opening kernel in px, 1..31 (1 = off)
+    close_kernel:     5       # side of the elliptical closing kernel in px, 1..31 (1 = off)
+    median_ksize:     3       # median filter aperture in px, odd 1..31 (1 = off)
     blur_ksize:       9       # Gaussian blur kernel before Hough in px, odd 1..31
     blur_sigma:       2.0     # Gaussian blur sigma in px, 0.0..20.0 (0 = from the kernel size)
     hough_dp:         1.0     # HoughCircles accumulator resolution divisor, 1.0..4.0
     hough_min_dist:   20.0    # HoughCircles minimum distance between centres in px, 1.0..1000.0
     hough_param1:     100.0   # HoughCircles Canny high threshold, 1.0..255.0
     hough_param2:     14.0    # HoughCircles accumulator votes for a circle, 1.0..255.0
-    min_radius:       5       # smallest ball radius in px, 1..1000
+    min_radius:       2       # smallest ball radius in px, 1..1000
     max_radius:       130     # largest ball radius in px, 1..1000
     close_radius_px:  24.0    # px, radius above which the ball is close (red), 0..1000
     min_fill:         0.7     # fraction 0.0..1.0 of a circle that must be ball-coloured
-    min_score:        0.6     # fill x coverage 0.0..1.0 a candidate needs to be the ball
+    min_score:        0.3     # fill x outline 0.0..1.0 a candidate needs to be the ball
+    min_outline:      0.5     # fraction 0.0..1.0 of the circle that must be a mask edge
+    grow_hue_margin:  6       # hue units 0..90 a blob may grow by (highlight, shadow)
+    grow_s_factor:    0.5     # grown band's lower saturation = s_min x this, 0.0..1.0
+    grow_v_factor:    0.5     # grown band's lower value = v_min x this, 0.0..1.0
+    max_candidates:   4       # largest blobs examined per frame, 1..64 (bounds the work)
+    max_hough:        1       # blobs per frame that may get a HoughCircles pass, 0..64
     frame_width:      320     # width in px frames are resized to, 16..4096 (x_angle range)
     frame_height:     240     # height in px frames are resized to, 16..4096
     process_period:   0.005   # s between checks for a new frame (steady clock), read-only

@@ -56,19 +56,26 @@ class DetectorParams:
     s_max: int = 255
     v_min: int = 50
     v_max: int = 255
-    morph_kernel: int = 5          # px, elliptical kernel of the open/close; 1 disables
-    median_ksize: int = 5          # px, odd, median filter after the morphology; 1 disables
+    morph_kernel: int = 3          # px, elliptical kernel of the opening; 1 disables
+    close_kernel: int = 5          # px, elliptical kernel of the closing; 1 disables
+    median_ksize: int = 3          # px, odd, median filter after the morphology; 1 disables
     blur_ksize: int = 9            # px, odd, Gaussian kernel before Hough
     blur_sigma: float = 2.0        # px, Gaussian sigma
     hough_dp: float = 1.0          # accumulator resolution divisor (>= 1)
     hough_min_dist: float = 20.0   # px, minimum distance between circle centres
     hough_param1: float = 100.0    # Canny high threshold on the blurred mask
     hough_param2: float = 14.0     # accumulator votes needed for a circle
-    min_radius: int = 5            # px
+    min_radius: int = 2            # px
     max_radius: int = 130          # px
     close_radius_px: float = 24.0  # px, radius above which the ball is "close" (red circle)
     min_fill: float = 0.7          # fraction of the circle's disc that must be ball-coloured
-    min_score: float = 0.6         # fill x coverage a candidate needs to count as the ball
+    min_score: float = 0.3         # fill x outline a candidate needs to count as the ball
+    min_outline: float = 0.5       # fraction of the circle that must be a mask edge
+    grow_hue_margin: int = 6       # hue units the band is widened by when growing a blob
+    grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
+    grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
+    max_candidates: int = 4        # largest blobs examined per frame (bounds the work)
+    max_hough: int = 1             # blobs per frame that may get a HoughCircles pass
     frame_width: int = 320         # px
     frame_height: int = 240        # px
 
@@ -84,23 +91,27 @@ class DetectorParams:
             if not problems and getattr(self, low) > getattr(self, high):
                 problems.append(f'{low} ({getattr(self, low)}) must not exceed {high} '
                                 f'({getattr(self, high)})')
-        for name in ('morph_kernel', 'median_ksize', 'blur_ksize'):
+        for name in ('morph_kernel', 'close_kernel', 'median_ksize', 'blur_ksize'):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) \
                     or not 1 <= value <= 31:
                 problems.append(f'{name} must be an integer in 1..31, got {value!r}')
-            elif name != 'morph_kernel' and value % 2 == 0:
+            elif name not in ('morph_kernel', 'close_kernel') and value % 2 == 0:
                 problems.append(f'{name} must be odd, got {value}')
         for name, low, high in (('blur_sigma', 0.0, 20.0), ('hough_dp', 1.0, 4.0),
                                 ('hough_min_dist', 1.0, 1000.0), ('hough_param1', 1.0, 255.0),
                                 ('hough_param2', 1.0, 255.0), ('close_radius_px', 0.0, 1000.0),
-                                ('min_fill', 0.0, 1.0), ('min_score', 0.0, 1.0)):
+                                ('min_fill', 0.0, 1.0), ('min_score', 0.0, 1.0),
+                                ('grow_s_factor', 0.0, 1.0), ('grow_v_factor', 0.0, 1.0),
+                                ('min_outline', 0.0, 1.0)):
             value = getattr(self, name)
             if not isinstance(value, (int, float, np.number)) or isinstance(value, bool) \
                     or not np.isfinite(value) or not low <= value <= high:
                 problems.append(f'{name} must be a number in [{low}, {high}], got {value!r}')
         for name, low, high in (('min_radius', 1, 1000), ('max_radius', 1, 1000),
-                                ('frame_width', 16, 4096), ('frame_height', 16, 4096)):
+                                ('frame_width', 16, 4096), ('frame_height', 16, 4096),
+                                ('grow_hue_margin', 0, 90), ('max_candidates', 1, 64),
+                                ('max_hough', 0, 64)):
             value = getattr(self, name)
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) \
                     or not low <= value <= high:
@@ -184,33 +195,12 @@ def _to_frame_size(frame_bgr: np.ndarray, params: DetectorParams) -> np.ndarray:
                       interpolation=cv2.INTER_AREA if shrinking else cv2.INTER_LINEAR)
 
 
-def _raw_mask(frame_bgr: np.ndarray, params: DetectorParams) -> np.ndarray:
-    hsv = cv2.cvtColor(frame_bgr, cv2.COLOR_BGR2HSV)
-    if params.h_min <= params.h_max:
-        return cv2.inRange(hsv, np.array(params.hsv_lower, np.uint8),
-                           np.array(params.hsv_upper, np.uint8))
-    # Hue band wraps around 180 (red): [h_min, 179] or [0, h_max].
-    upper_part = cv2.inRange(hsv, np.array((params.h_min, params.s_min, params.v_min), np.uint8),
-                             np.array((179, params.s_max, params.v_max), np.uint8))
-    lower_part = cv2.inRange(hsv, np.array((0, params.s_min, params.v_min), np.uint8),
-                             np.array((params.h_max, params.s_max, params.v_max), np.uint8))
-    return cv2.bitwise_or(upper_part, lower_part)
-
-
 def color_mask(frame_bgr: np.ndarray, params: DetectorParams) -> np.ndarray:
     """Ball-colour mask (uint8 0/255) of Fig. 2 after HSV inRange, morphological open/close and
     the median filter, at the configured frame size. Exposed for HSV calibration."""
     frame = _to_frame_size(frame_bgr, params)
-    mask = _raw_mask(frame, params)
-    if params.morph_kernel > 1:
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE,
-                                           (params.morph_kernel, params.morph_kernel))
-        # "Shrink and grow" (section 3.2): opening drops speckles, closing fills highlights.
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, kernel)
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, kernel)
-    if params.median_ksize > 1:
-        mask = cv2.medianBlur(mask, params.median_ksize)
-    return mask
+    hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+    return BallDetector(params)._clean(_hsv_band(hsv, *params.hsv_lower, *params.hsv_upper))
 
 
 @dataclass(frozen=True)
@@ -218,145 +208,277 @@ class _Candidate:
     x: float
     y: float
     radius: float
-    fill: float
-    coverage: float
-    label: int
+    score: float
+    visible: float  # fraction of the disc inside the frame
 
-    @property
-    def score(self) -> float:
-        return self.fill * self.coverage
+
+# Unit-circle samples for the outline evidence (48 directions) and a disc grid for the fill.
+_ANGLES = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
+_RING = np.column_stack([np.cos(_ANGLES), np.sin(_ANGLES)])
+_GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10) for gy in np.linspace(-0.9, 0.9, 10)
+                  if gx * gx + gy * gy <= 0.81])
+
+
+def _hsv_band(hsv: np.ndarray, h_min: int, s_min: int, v_min: int, h_max: int, s_max: int,
+              v_max: int) -> np.ndarray:
+    """inRange with a hue band that wraps around 180 when h_min > h_max (red)."""
+    if h_min <= h_max:
+        return cv2.inRange(hsv, (h_min, s_min, v_min), (h_max, s_max, v_max))
+    return cv2.bitwise_or(cv2.inRange(hsv, (h_min, s_min, v_min), (179, s_max, v_max)),
+                          cv2.inRange(hsv, (0, s_min, v_min), (h_max, s_max, v_max)))
 
 
 class BallDetector:
-    """Fig. 2 detector: ``detect(frame_bgr)`` returns the best-matching :class:`Ball` or None."""
+    """Fig. 2 detector: ``detect(frame_bgr)`` returns the best-matching :class:`Ball` or None.
+
+    ``detect(frame, roi=(x0, y0, x1, y1))`` searches only that region of the configured frame
+    (used by :class:`follower_core.tracking.BallTracker`); coordinates stay frame coordinates.
+    """
 
     def __init__(self, params: DetectorParams | None = None) -> None:
         self.params = params if params is not None else DetectorParams()
+        p = self.params
+        self._open = (cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.morph_kernel,) * 2)
+                      if p.morph_kernel > 1 else None)
+        self._close = (cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.close_kernel,) * 2)
+                       if p.close_kernel > 1 else None)
+        margin = p.grow_hue_margin
+        # (h_min, s_min, v_min, h_max, s_max, v_max) of the wider band blobs may grow into.
+        low_s, low_v = int(p.s_min * p.grow_s_factor), int(p.v_min * p.grow_v_factor)
+        if p.h_min <= p.h_max and p.h_max - p.h_min + 2 * margin >= 179:
+            self._grow_band = (0, low_s, low_v, 179, p.s_max, p.v_max)
+        else:
+            self._grow_band = ((p.h_min - margin) % 180, low_s, low_v, (p.h_max + margin) % 180,
+                               p.s_max, p.v_max)
 
-    def detect(self, frame_bgr: np.ndarray) -> Ball | None:
+    def detect(self, frame_bgr: np.ndarray,
+               roi: tuple[int, int, int, int] | None = None) -> Ball | None:
         """Detect the ball in a BGR uint8 frame (any size; resized to the configured size).
 
         Raises ValueError for a frame that is not an HxWx3 uint8 array.
         """
         params = self.params
-        mask = color_mask(frame_bgr, params)
-        if not mask.any():
+        frame = _to_frame_size(frame_bgr, params)
+        x_off = y_off = 0
+        if roi is not None:
+            x0, y0, x1, y1 = (int(v) for v in roi)
+            x0, y0 = max(x0, 0), max(y0, 0)
+            x1, y1 = min(x1, params.frame_width), min(y1, params.frame_height)
+            if x1 - x0 < 4 or y1 - y0 < 4:
+                return None
+            frame, x_off, y_off = frame[y0:y1, x0:x1], x0, y0
+        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+        mask = self._clean(_hsv_band(hsv, *params.hsv_lower, *params.hsv_upper))
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        if not contours:
             return None
-        count, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        blurred = cv2.GaussianBlur(mask, (params.blur_ksize, params.blur_ksize),
+        # Bounded work: only the largest max_candidates blobs are examined, whatever the mask.
+        min_area = max(2.0, 0.5 * np.pi * params.min_radius ** 2)
+        boxes = [cv2.boundingRect(c) for c in contours]
+        height, width = frame.shape[:2]
+
+        def plausible(box: tuple[int, int, int, int]) -> bool:
+            # Cheap shape gate: big enough, and not a thin streak unless cut by the frame edge.
+            x, y, w, h = box
+            cut = x == 0 or y == 0 or x + w >= width or y + h >= height
+            return w * h >= min_area and (cut or max(w, h) <= 3 * min(w, h))
+
+        order = sorted((i for i, b in enumerate(boxes) if plausible(b)),
+                       key=lambda i: -boxes[i][2] * boxes[i][3])[:params.max_candidates]
+        # The frame border is an edge cut only where the frame (not the ROI) ends.
+        borders = (x_off == 0, y_off == 0, x_off + frame.shape[1] >= params.frame_width,
+                   y_off + frame.shape[0] >= params.frame_height)
+        best: _Candidate | None = None
+        self._hough_budget = params.max_hough
+        self._extent = (frame.shape[1], frame.shape[0])  # searched region, for the border
+        for index in order:
+            for candidate in self._examine(hsv, mask, contours[index], boxes[index], borders):
+                if candidate.score >= params.min_score and (
+                        best is None or _rank(candidate) > _rank(best)):
+                    best = candidate
+        if best is None or best.score < params.min_score:
+            return None
+        x = float(np.clip(best.x + x_off, 0.0, params.frame_width))
+        y = float(np.clip(best.y + y_off, 0.0, params.frame_height))
+        return Ball(x=x, y=y, radius=best.radius, close=bool(best.radius > params.close_radius_px),
+                    score=float(best.score))
+
+    def _clean(self, mask: np.ndarray) -> np.ndarray:
+        """Fig. 2's "shrink and grow" (open, close) and median filter."""
+        if self._open is not None:
+            mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._open)
+        if self._close is not None:
+            mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self._close)
+        if self.params.median_ksize > 1:
+            mask = cv2.medianBlur(mask, self.params.median_ksize)
+        return mask
+
+    def _grow(self, hsv: np.ndarray, mask: np.ndarray, contour: np.ndarray,
+              box: tuple[int, int, int, int]) -> tuple[np.ndarray, int, int]:
+        """The blob grown into the wider band (highlight and shadow of the ball) around it:
+        hysteresis thresholding in a crop around the blob. Returns (blob crop, x0, y0)."""
+        height, width = mask.shape
+        x, y, w, h = box
+        pad = max(3, (w + h) // 3)
+        x0, y0 = max(x - pad, 0), max(y - pad, 0)
+        x1, y1 = min(x + w + pad, width), min(y + h + pad, height)
+        seed = np.zeros((y1 - y0, x1 - x0), np.uint8)
+        cv2.drawContours(seed, [contour], -1, 255, -1, offset=(-x0, -y0))
+        if self.params.grow_s_factor >= 1.0 and self.params.grow_v_factor >= 1.0 \
+                and self.params.grow_hue_margin == 0:
+            return seed, x0, y0
+        loose = _hsv_band(hsv[y0:y1, x0:x1], *self._grow_band)
+        if self._open is not None:
+            loose = cv2.morphologyEx(loose, cv2.MORPH_OPEN, self._open)
+        # Only the ball's own shade and highlight: growth stays inside the seed's enclosing
+        # circle (slightly enlarged), so it cannot flood into a same-hue background.
+        (cx, cy), radius = cv2.minEnclosingCircle(contour)
+        limit = np.zeros_like(seed)
+        cv2.circle(limit, (int(round(cx - x0)), int(round(cy - y0))),
+                   int(np.ceil(1.1 * radius + 1.0)), 255, -1)
+        loose = (loose & limit) | seed
+        count, labels = cv2.connectedComponents(loose, connectivity=8)
+        keep = np.zeros(count, np.uint8)
+        keep[labels[seed > 0]] = 255
+        keep[0] = 0
+        grown = keep[labels]
+        if self._close is not None:
+            grown = cv2.morphologyEx(grown, cv2.MORPH_CLOSE, self._close)
+        return grown, x0, y0
+
+    def _examine(self, hsv: np.ndarray, mask: np.ndarray, contour: np.ndarray,
+                 box: tuple[int, int, int, int],
+                 borders: tuple[bool, bool, bool, bool]) -> list[_Candidate]:
+        """Circle candidates of one blob: its own circle, and Hough circles when it is not
+        round (ball merged with clutter, half occluded)."""
+        params = self.params
+        height, width = mask.shape
+        x, y, w, h = box
+        seed_crop = (mask[y:y + h, x:x + w] > 0).astype(np.uint8) * 255
+        strict = self._circles(seed_crop, x, y, borders, width, height)
+        if strict and max(c.score for c in strict) >= 0.9:
+            return strict  # already a clean disc: no need to grow or vote
+        blob, x0, y0 = self._grow(hsv, mask, contour, box)
+        return strict + self._circles(blob, x0, y0, borders, width, height, hough=True)
+
+    def _circles(self, blob: np.ndarray, x0: int, y0: int, borders: tuple[bool, bool, bool, bool],
+                 width: int, height: int, hough: bool = False) -> list[_Candidate]:
+        """The blob's own circle (enclosing, or fitted when cut by the frame edge), and Hough
+        circles when that one fails and the per-frame Hough budget allows."""
+        params = self.params
+        found, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        if not found:
+            return []
+        outline = max(found, key=len)
+        points = outline.reshape(-1, 2).astype(np.float64) + (x0, y0)
+        on_border = np.zeros(len(points), bool)
+        for cut, column, value in ((borders[0], 0, 0), (borders[1], 1, 0),
+                                   (borders[2], 0, width - 1), (borders[3], 1, height - 1)):
+            if cut:
+                on_border |= points[:, column] == value
+        circles = []
+        if on_border.any():
+            fitted = _fit_circle(points[~on_border])
+            if fitted is not None:
+                circles.append(fitted)
+        else:
+            (cx, cy), radius = cv2.minEnclosingCircle(points.astype(np.float32))
+            circles.append((cx, cy, radius + 0.5))
+        area = cv2.countNonZero(blob)
+        candidates = [self._evaluate(blob, x0, y0, c, borders, area) for c in circles]
+        candidates = [c for c in candidates if c is not None]
+        if hough and (not candidates or max(c.score for c in candidates) < params.min_score) \
+                and self._hough_budget > 0:
+            self._hough_budget -= 1
+            candidates += self._hough(blob, x0, y0, borders)
+        return candidates
+
+    def _hough(self, blob: np.ndarray, x0: int, y0: int,
+               borders: tuple[bool, bool, bool, bool]) -> list[_Candidate]:
+        """Fig. 2's Gaussian blur + HoughCircles, on the blob's crop only (bounded work)."""
+        params = self.params
+        size = max(blob.shape)
+        if size < 2 * params.min_radius + 4:
+            return []
+        blurred = cv2.GaussianBlur(blob, (params.blur_ksize, params.blur_ksize),
                                    params.blur_sigma)
         circles = cv2.HoughCircles(blurred, cv2.HOUGH_GRADIENT, params.hough_dp,
                                    params.hough_min_dist, param1=params.hough_param1,
-                                   param2=params.hough_param2, minRadius=params.min_radius,
-                                   maxRadius=params.max_radius)
-        candidates = []
-        if circles is not None:
-            for x, y, radius in circles.reshape(-1, 3):
-                candidate = self._score(mask, labels, stats, float(x), float(y), float(radius))
-                if candidate is not None and candidate.fill >= params.min_fill:
-                    candidates.append(candidate)
-        # Every blob's own circle competes as well: Hough misses tiny balls and balls cut by
-        # the frame edge, or lands a too-small or too-large circle on them.
-        candidates += self._blob_fallback(mask, labels, stats, count)
-        candidates = [c for c in candidates if c.score >= params.min_score]
-        if not candidates:
-            return None
-        best = max(candidates, key=lambda c: c.score)
-        x, y, radius = self._refine(best, labels, stats)
-        if radius < params.min_radius:
-            return None
-        # A ball cut by the frame edge may have its centre outside the frame; x_angle is
-        # defined on the frame (0..width, section 5.3), so the centre is clipped onto it.
-        x = float(np.clip(x, 0.0, params.frame_width))
-        y = float(np.clip(y, 0.0, params.frame_height))
-        return Ball(x=x, y=y, radius=radius, close=bool(radius > params.close_radius_px),
-                    score=float(best.score))
+                                   param2=params.hough_param2,
+                                   minRadius=max(params.min_radius, 3),
+                                   maxRadius=min(params.max_radius, size // 2 + 2))
+        if circles is None:
+            return []
+        area = cv2.countNonZero(blob)
+        found = [self._evaluate(blob, x0, y0, (x + x0, y + y0, r), borders, area, refine=False)
+                 for x, y, r in circles.reshape(-1, 3)[:3]]
+        return [c for c in found if c is not None]
 
-    @staticmethod
-    def _score(mask: np.ndarray, labels: np.ndarray, stats: np.ndarray, x: float, y: float,
-               radius: float) -> _Candidate | None:
-        """Fill (ball-coloured fraction of the disc inside the frame) and coverage (fraction of
-        the main touching blob inside the disc) of one circle."""
-        height, width = mask.shape
-        x0, x1 = max(int(x - radius) - 1, 0), min(int(x + radius) + 2, width)
-        y0, y1 = max(int(y - radius) - 1, 0), min(int(y + radius) + 2, height)
-        if x0 >= x1 or y0 >= y1:
-            return None
-        yy, xx = np.mgrid[y0:y1, x0:x1]
-        disc = (xx - x) ** 2 + (yy - y) ** 2 <= radius ** 2
-        disc_pixels = int(disc.sum())
-        if disc_pixels == 0:
-            return None
-        inside = labels[y0:y1, x0:x1][disc]
-        inside = inside[inside > 0]
-        fill = inside.size / disc_pixels
-        if inside.size == 0:
-            return _Candidate(x, y, radius, 0.0, 0.0, 0)
-        per_label = np.bincount(inside)
-        label = int(per_label.argmax())
-        coverage = per_label[label] / stats[label, cv2.CC_STAT_AREA]
-        return _Candidate(x, y, radius, float(fill), float(coverage), label)
-
-    def _blob_fallback(self, mask: np.ndarray, labels: np.ndarray, stats: np.ndarray,
-                       count: int) -> list[_Candidate]:
-        """Solid round blobs that Hough missed (tiny, or cut by the frame edge): the blob's
-        minimum enclosing circle, accepted when the blob fills at least min_fill of it."""
+    def _evaluate(self, blob: np.ndarray, x0: int, y0: int,
+                  circle: tuple[float, float, float], borders: tuple[bool, bool, bool, bool],
+                  area: int, refine: bool = True) -> _Candidate | None:
+        """Score = fill x outline: the ball-coloured fraction of the disc, times the fraction
+        of the outline where the inside is ball-coloured and just outside is not. Samples
+        outside the frame do not count (edge-cut balls)."""
         params = self.params
-        candidates = []
-        min_area = 0.5 * np.pi * params.min_radius ** 2
-        for label in range(1, count):
-            if stats[label, cv2.CC_STAT_AREA] < min_area:
-                continue
-            x0, y0 = stats[label, cv2.CC_STAT_LEFT], stats[label, cv2.CC_STAT_TOP]
-            w, h = stats[label, cv2.CC_STAT_WIDTH], stats[label, cv2.CC_STAT_HEIGHT]
-            blob = (labels[y0:y0 + h, x0:x0 + w] == label).astype(np.uint8)
-            contours, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-            points = np.vstack(contours).reshape(-1, 2).astype(np.float64) + (x0, y0)
-            height, width = mask.shape
-            on_border = ((points[:, 0] <= 0) | (points[:, 0] >= width - 1)
-                         | (points[:, 1] <= 0) | (points[:, 1] >= height - 1))
-            if on_border.any():
-                # Cut by the frame edge: the centre may lie outside the frame, so fit a circle
-                # to the blob's outline away from the edge instead of enclosing it.
-                fitted = _fit_circle(points[~on_border])
-                if fitted is None:
-                    continue
-                x, y, radius = fitted
-            else:
-                (x, y), radius = cv2.minEnclosingCircle(points.astype(np.float32))
-            radius += 0.5  # contour runs through pixel centres; the disc edge is half a pixel out
-            if not params.min_radius <= radius <= params.max_radius:
-                continue
-            candidate = self._score(mask, labels, stats, x, y, radius)
-            if candidate is not None and candidate.fill >= params.min_fill:
-                candidates.append(candidate)
-        return candidates
+        x, y, radius = circle
+        if not params.min_radius <= radius <= params.max_radius:
+            return None
+        height, width = blob.shape
 
-    def _refine(self, best: _Candidate, labels: np.ndarray,
-                stats: np.ndarray) -> tuple[float, float, float]:
-        """Sub-pixel centre and radius from the candidate's blob when that blob is the ball
-        alone (inside the grown circle) and not cut by the frame edge; otherwise the circle as
-        found."""
-        if best.label == 0:
-            return best.x, best.y, best.radius
-        height, width = labels.shape
-        x0, y0 = stats[best.label, cv2.CC_STAT_LEFT], stats[best.label, cv2.CC_STAT_TOP]
-        w, h = stats[best.label, cv2.CC_STAT_WIDTH], stats[best.label, cv2.CC_STAT_HEIGHT]
-        if x0 == 0 or y0 == 0 or x0 + w >= width or y0 + h >= height:
-            return best.x, best.y, best.radius
-        # The blob must lie within the circle grown by 30 % (+1.5 px for small Hough radii):
-        # otherwise it is the ball merged with something else and its centroid would be off.
-        reach = 1.3 * best.radius + 1.5
-        if (x0 < best.x - reach or x0 + w - 1 > best.x + reach
-                or y0 < best.y - reach or y0 + h - 1 > best.y + reach):
-            return best.x, best.y, best.radius
-        blob = labels[y0:y0 + h, x0:x0 + w] == best.label
-        ys, xs = np.nonzero(blob)
-        # Pixel centres are at integer coordinates, as in the Hough output.
-        radius = float(np.sqrt(xs.size / np.pi))
-        if not 0.7 * best.radius <= radius <= 1.3 * best.radius:
-            return best.x, best.y, best.radius
-        return float(xs.mean() + x0), float(ys.mean() + y0), radius
+        def sample(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            px = np.floor(points[:, 0] - x0 + 0.5).astype(int)
+            py = np.floor(points[:, 1] - y0 + 0.5).astype(int)
+            in_crop = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+            values = np.zeros(len(points), bool)
+            values[in_crop] = blob[py[in_crop], px[in_crop]] > 0
+            gx, gy = points[:, 0], points[:, 1]
+            frame_w, frame_h = self._extent
+            in_frame = np.ones(len(points), bool)
+            for cut, inside in ((borders[0], gx >= -0.5), (borders[1], gy >= -0.5),
+                                (borders[2], gx <= frame_w - 0.5),
+                                (borders[3], gy <= frame_h - 0.5)):
+                if cut:
+                    in_frame &= inside
+            return values, in_frame
+
+        centre = np.array([x, y])
+        inner = max(radius - max(1.0, 0.2 * radius), 0.0)
+        outer = radius + max(1.5, 0.25 * radius)
+        n_grid, n_ring = len(_GRID), len(_RING)
+        values, valid = sample(centre + np.vstack([_GRID * radius, _RING * inner,
+                                                   _RING * outer]))
+        disc, disc_ok = values[:n_grid], valid[:n_grid]
+        visible = float(disc_ok.mean())
+        if visible < 0.15:
+            return None  # most of this circle lies outside the frame: too little evidence
+        fill = float(disc[disc_ok].mean())
+        in_ring, out_ring = values[n_grid:n_grid + n_ring], values[n_grid + n_ring:]
+        ok = valid[n_grid:n_grid + n_ring] & valid[n_grid + n_ring:]
+        if ok.sum() < 0.25 * n_ring:
+            return None
+        outline = float((in_ring & ~out_ring)[ok].mean())
+        if outline < params.min_outline:
+            return None  # not bounded by a circle here (a square's corners, a merged blob)
+        score = fill * outline
+        if refine and fill >= params.min_fill and outline >= 0.9 and not (
+                (borders[0] and x - radius < x0 + 0.5) or (borders[1] and y - radius < y0 + 0.5)
+                or (borders[2] and x + radius > x0 + width - 1.5)
+                or (borders[3] and y + radius > y0 + height - 1.5)):
+            # The blob is this circle alone: centroid and area-equivalent radius (sub-pixel).
+            moments = cv2.moments(blob, binaryImage=True)
+            if moments['m00'] > 0:
+                x = moments['m10'] / moments['m00'] + x0
+                y = moments['m01'] / moments['m00'] + y0
+                radius = float(np.sqrt(area / np.pi))
+        return _Candidate(float(x), float(y), float(radius), score, visible)
+
+
+def _rank(candidate: _Candidate) -> float:
+    """Choice among passing candidates: the score, discounted for tiny circles, whose
+    roundness says little (a 2 px speck is always "round"), and for circles mostly outside the
+    frame (an edge fragment must not outrank a whole ball)."""
+    return candidate.score * candidate.visible * (1.0 - np.exp(-candidate.radius / 4.0))
 
 
 def _fit_circle(points: np.ndarray) -> tuple[float, float, float] | None:
@@ -376,7 +498,7 @@ def _fit_circle(points: np.ndarray) -> tuple[float, float, float] | None:
     residual = np.sqrt(np.mean((np.hypot(xs - cx, ys - cy) - radius) ** 2))
     if residual > 0.15 * radius:
         return None
-    return float(cx), float(cy), radius
+    return float(cx), float(cy), radius + 0.5
 
 
 def annotate(frame_bgr: np.ndarray, ball: Ball | None, params: DetectorParams) -> np.ndarray:

@@ -1,0 +1,433 @@
+"""Real-photo benchmark of the ball detector against the paper's bare Fig. 2 pipeline.
+
+Data: ``../shared/reference/real_stills`` (392 labelled photos from three public sources; see
+its README and LICENSES.md), or any folder with the same ``images.csv`` / ``labels.csv`` layout
+(``--stills``), e.g. the committed subset in ``test/data/real_stills``.
+
+Protocol (the same for every detector):
+
+* Every image is scaled to fit inside 320x240 with its aspect ratio kept (486x640 -> 182x240,
+  640x360 -> 320x180, 416x312 -> 320x240) and the detector's ``frame_width``/``frame_height``
+  are set to that size, so the image border stays the frame border (edge-cut balls).
+* **Splits per source**, in ``images.csv`` order: the first 30 % is the *calibration* split
+  (HSV limits only); the remaining 70 % is *measured*. The measured part is split again,
+  alternately, into *dev* (looked at while the detector was developed) and *held* (only run
+  for the final figures). ``--split`` picks which one the tables show (default: all measured).
+* **HSV calibration rule** (:func:`calibrate_hsv`): pixels of the disc of radius 0.8 x half the
+  shorter box side around each labelled box centre in the calibration split, at most 400 per
+  ball (so every ball weighs about the same); hue centre = circular mean; hue band = 5th..95th
+  percentile of the hue offsets from the centre (wraps around 180 when needed); ``s_min`` =
+  10th percentile of S, ``v_min`` = 5th percentile of V, ``s_max`` = ``v_max`` = 255. The
+  limits are given to both detectors unchanged.
+* A **hit** is an output centre inside a labelled box (any box of the image). Figures: detection
+  rate (hits / images with a ball), false positives per output (outputs whose centre lies in no
+  box, over all outputs, negatives included), detections on images without a ball, median
+  centre error (px, output centre to the hit box's centre, hits on boxes not clipped by the
+  image border only), close-flag agreement
+  on hits (label close when half the box's longer side exceeds ``close_radius_px``), the rate
+  per hard-case tag, and time per frame.
+* **Timing**: every image letterboxed into a black 320x240 frame, ``cv2.setNumThreads(1)``,
+  each detector on each frame ``--repeats`` times; a frame's time is the fastest of its
+  repeats (the machine is shared: slower repeats measure other processes), then median / p90 /
+  max over the frames (ms).
+
+Output: ``bench/results/detector_real.json``, ``bench/results/detector_real.md`` (the printed
+Markdown table) and contact sheets ``bench/results/detector_real_<misses|false>_<source>.png``.
+
+Usage: python bench/bench_detector_real.py [--stills DIR] [--split all|dev|held] [--repeats N]
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import platform
+import sys
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Callable
+
+import cv2
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / 'src'))
+
+from follower_core.detection import Ball, BallDetector, DetectorParams  # noqa: E402
+
+
+
+def _find_shared() -> Path:
+    """../shared/reference next to the checkout (or next to a worktree folder's parent)."""
+    for parent in ROOT.parents:
+        candidate = parent / 'shared' / 'reference'
+        if candidate.is_dir():
+            return candidate
+    return ROOT.parent / 'shared' / 'reference'
+
+
+STILLS = _find_shared() / 'real_stills'
+RESULTS = ROOT / 'bench' / 'results'
+FRAME_W, FRAME_H = 320, 240
+CALIBRATION_FRACTION = 0.3
+
+
+# -- data ------------------------------------------------------------------------------------
+@dataclass
+class Photo:
+    source: str
+    file: str
+    tags: list[str]
+    boxes: list[tuple[float, float, float, float]] = field(default_factory=list)  # fitted px
+    image: np.ndarray | None = None  # fitted BGR
+    split: str = ''
+
+
+def fit_size(width: int, height: int) -> tuple[float, tuple[int, int]]:
+    """Scale and (w, h) that fit an image inside 320x240 keeping its aspect ratio."""
+    scale = min(FRAME_W / width, FRAME_H / height)
+    return scale, (max(round(width * scale), 16), max(round(height * scale), 16))
+
+
+def load_stills(folder: Path) -> list[Photo]:
+    """All photos of a real_stills-layout folder, fitted inside 320x240, with split labels."""
+    photos: dict[tuple[str, str], Photo] = {}
+    order: dict[str, list[Photo]] = defaultdict(list)
+    with open(folder / 'images.csv', newline='') as handle:
+        for row in csv.DictReader(handle):
+            photo = Photo(row['source'], row['file'], row['hard_cases'].split(';'))
+            image = cv2.imread(str(folder / row['source'] / row['file']), cv2.IMREAD_COLOR)
+            if image is None:
+                raise SystemExit(f'cannot read {folder / row["source"] / row["file"]}')
+            scale, size = fit_size(image.shape[1], image.shape[0])
+            photo.image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+            photo.scale = scale  # type: ignore[attr-defined]
+            photos[(row['source'], row['file'])] = photo
+            order[row['source']].append(photo)
+    with open(folder / 'labels.csv', newline='') as handle:
+        for row in csv.DictReader(handle):
+            if not row['x_min']:
+                continue
+            photo = photos[(row['source'], row['file'])]
+            s = photo.scale  # type: ignore[attr-defined]
+            # Inclusive pixel boxes -> continuous coordinates of the fitted frame.
+            photo.boxes.append((int(row['x_min']) * s, int(row['y_min']) * s,
+                                (int(row['x_max']) + 1) * s, (int(row['y_max']) + 1) * s))
+    for source_photos in order.values():
+        n_cal = int(np.ceil(CALIBRATION_FRACTION * len(source_photos)))
+        for index, photo in enumerate(source_photos):
+            if index < n_cal:
+                photo.split = 'calibration'
+            else:
+                photo.split = 'dev' if (index - n_cal) % 2 == 0 else 'held'
+    return list(photos.values())
+
+
+# -- the calibration rule --------------------------------------------------------------------
+def ball_pixels(image: np.ndarray, box: tuple[float, float, float, float],
+                limit: int = 400, rng: np.random.Generator | None = None) -> np.ndarray:
+    """HSV pixels (N x 3) of the inner disc (0.8 x half the shorter side) of one box."""
+    x0, y0, x1, y1 = box
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    radius = 0.6 * min(x1 - x0, y1 - y0) / 2
+    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
+    yy, xx = np.mgrid[0:image.shape[0], 0:image.shape[1]]
+    inside = (xx + 0.5 - cx) ** 2 + (yy + 0.5 - cy) ** 2 <= max(radius, 0.75) ** 2
+    pixels = hsv[inside].astype(np.int32)
+    if len(pixels) > limit:
+        rng = rng or np.random.default_rng(0)
+        pixels = pixels[rng.choice(len(pixels), limit, replace=False)]
+    return pixels
+
+
+def calibrate_hsv(pixels: np.ndarray) -> dict[str, int]:
+    """The documented rule: hue 5..95 % around the circular mean, S >= p10, V >= p5."""
+    hue = pixels[:, 0].astype(np.float64)
+    angle = hue * (2 * np.pi / 180)
+    centre = (np.degrees(np.arctan2(np.sin(angle).mean(), np.cos(angle).mean())) / 2) % 180
+    offset = (hue - centre + 90) % 180 - 90
+    low = int(np.floor(centre + np.percentile(offset, 5))) % 180
+    high = int(np.ceil(centre + np.percentile(offset, 95))) % 180
+    return {'h_min': low, 'h_max': high,
+            's_min': int(np.percentile(pixels[:, 1], 10)), 's_max': 255,
+            'v_min': int(np.percentile(pixels[:, 2], 5)), 'v_max': 255}
+
+
+# -- the baseline: the paper's bare Fig. 2 pipeline ------------------------------------------
+class BareFig2:
+    """HSV inRange -> open/close (5x5 ellipse) -> median 5 -> Gaussian 9/2 -> HoughCircles ->
+    the circle whose disc has the highest mask fraction. No other rejection, no fallback.
+    Hough settings are the repository's former defaults (dp 1, min_dist 20, param1 100,
+    param2 14, radius 5..130 px); the HSV limits come from the calibration rule."""
+
+    def __init__(self, params: DetectorParams) -> None:
+        self.params = params
+        self.kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+
+    def detect(self, frame: np.ndarray) -> Ball | None:
+        p = self.params
+        if frame.shape[1] != p.frame_width or frame.shape[0] != p.frame_height:
+            frame = cv2.resize(frame, p.frame_size, interpolation=cv2.INTER_AREA)
+        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+        if p.h_min <= p.h_max:
+            mask = cv2.inRange(hsv, np.array(p.hsv_lower, np.uint8),
+                               np.array(p.hsv_upper, np.uint8))
+        else:
+            mask = cv2.inRange(hsv, np.array((p.h_min, p.s_min, p.v_min), np.uint8),
+                               np.array((179, p.s_max, p.v_max), np.uint8)) | cv2.inRange(
+                hsv, np.array((0, p.s_min, p.v_min), np.uint8),
+                np.array((p.h_max, p.s_max, p.v_max), np.uint8))
+        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self.kernel)
+        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self.kernel)
+        mask = cv2.medianBlur(mask, 5)
+        blurred = cv2.GaussianBlur(mask, (9, 9), 2.0)
+        circles = cv2.HoughCircles(blurred, cv2.HOUGH_GRADIENT, 1.0, 20.0, param1=100.0,
+                                   param2=14.0, minRadius=5, maxRadius=130)
+        if circles is None:
+            return None
+        best, best_fill = None, -1.0
+        height, width = mask.shape
+        for x, y, r in circles.reshape(-1, 3):
+            x0, x1 = max(int(x - r), 0), min(int(x + r) + 1, width)
+            y0, y1 = max(int(y - r), 0), min(int(y + r) + 1, height)
+            if x0 >= x1 or y0 >= y1:
+                continue
+            yy, xx = np.mgrid[y0:y1, x0:x1]
+            disc = (xx - x) ** 2 + (yy - y) ** 2 <= r * r
+            if not disc.any():
+                continue
+            fill = float((mask[y0:y1, x0:x1][disc] > 0).mean())
+            if fill > best_fill:
+                best, best_fill = (float(x), float(y), float(r)), fill
+        if best is None:
+            return None
+        return Ball(best[0], best[1], best[2], best[2] > p.close_radius_px, best_fill)
+
+
+DETECTORS: dict[str, Callable[[DetectorParams], object]] = {
+    'ours': BallDetector,
+    'bare': BareFig2,
+}
+
+
+# -- evaluation ------------------------------------------------------------------------------
+def in_box(x: float, y: float, box: tuple[float, float, float, float]) -> bool:
+    return box[0] <= x <= box[2] and box[1] <= y <= box[3]
+
+
+def evaluate(photo: Photo, ball: Ball | None, close_radius: float) -> dict:
+    """One image's outcome: hit / miss / false positive, error and close-flag agreement."""
+    result = {'file': photo.file, 'tags': photo.tags, 'n_boxes': len(photo.boxes),
+              'output': None if ball is None else [round(ball.x, 2), round(ball.y, 2),
+                                                    round(ball.radius, 2), bool(ball.close),
+                                                    round(float(ball.score), 3)]}
+    hit_box = None
+    if ball is not None:
+        hits = [b for b in photo.boxes if in_box(ball.x, ball.y, b)]
+        if hits:
+            hit_box = min(hits, key=lambda b: np.hypot(ball.x - (b[0] + b[2]) / 2,
+                                                       ball.y - (b[1] + b[3]) / 2))
+    result['hit'] = hit_box is not None
+    result['false_positive'] = ball is not None and hit_box is None
+    height, width = photo.image.shape[:2]
+    if hit_box is not None and hit_box[0] > 0.5 and hit_box[1] > 0.5 \
+            and hit_box[2] < width - 0.5 and hit_box[3] < height - 0.5:
+        # The box centre is the ball centre only when the box is not clipped by the border.
+        result['centre_error'] = float(np.hypot(ball.x - (hit_box[0] + hit_box[2]) / 2,
+                                                ball.y - (hit_box[1] + hit_box[3]) / 2))
+    if hit_box is not None:
+        label_close = max(hit_box[2] - hit_box[0], hit_box[3] - hit_box[1]) / 2 > close_radius
+        result['close_agrees'] = bool(ball.close) == bool(label_close)
+    return result
+
+
+def summarise(results: list[dict]) -> dict:
+    positives = [r for r in results if r['n_boxes'] > 0]
+    negatives = [r for r in results if r['n_boxes'] == 0]
+    outputs = [r for r in results if r['output'] is not None]
+    hits = [r for r in positives if r['hit']]
+    tags: dict[str, list[dict]] = defaultdict(list)
+    for r in positives:
+        for tag in r['tags']:
+            tags[tag].append(r)
+    return {
+        'images_with_ball': len(positives),
+        'detection_rate': round(len(hits) / len(positives), 3) if positives else None,
+        'outputs': len(outputs),
+        'false_positives_per_output': (round(sum(r['false_positive'] for r in outputs)
+                                             / len(outputs), 3) if outputs else 0.0),
+        'images_without_ball': len(negatives),
+        'detections_on_negatives': sum(r['output'] is not None for r in negatives),
+        'median_centre_error_px': (
+            round(float(np.median([r['centre_error'] for r in hits if 'centre_error' in r])), 2)
+            if any('centre_error' in r for r in hits) else None),
+        'close_flag_agreement': (round(sum(r['close_agrees'] for r in hits) / len(hits), 3)
+                                 if hits else None),
+        'rate_by_tag': {tag: {'images': len(rs),
+                              'rate': round(sum(r['hit'] for r in rs) / len(rs), 3)}
+                        for tag, rs in sorted(tags.items())},
+    }
+
+
+def letterbox(image: np.ndarray) -> np.ndarray:
+    out = np.zeros((FRAME_H, FRAME_W, 3), np.uint8)
+    top, left = (FRAME_H - image.shape[0]) // 2, (FRAME_W - image.shape[1]) // 2
+    out[top:top + image.shape[0], left:left + image.shape[1]] = image
+    return out
+
+
+def time_detectors(photos: list[Photo], limits: dict[str, dict[str, int]],
+                   repeats: int) -> dict[str, dict[str, float]]:
+    """Per-frame times (ms) on letterboxed 320x240 frames, detectors interleaved."""
+    times: dict[str, list[float]] = {name: [] for name in DETECTORS}
+    prepared = []
+    for photo in photos:
+        params = DetectorParams(**limits[photo.source])
+        prepared.append((letterbox(photo.image),
+                         {name: make(params) for name, make in DETECTORS.items()}))
+    for frame, detectors in prepared:
+        for name, detector in detectors.items():
+            best = np.inf
+            for _ in range(repeats):
+                start = time.perf_counter()
+                detector.detect(frame)
+                best = min(best, time.perf_counter() - start)
+            times[name].append(1000.0 * best)
+    return {name: {'frames': len(t), 'repeats_per_frame': repeats,
+                   'median_ms': round(float(np.median(t)), 3),
+                   'p90_ms': round(float(np.percentile(t, 90)), 3),
+                   'max_ms': round(float(np.max(t)), 3)} for name, t in times.items()}
+
+
+# -- contact sheets --------------------------------------------------------------------------
+def contact_sheet(items: list[tuple[Photo, Ball | None]], path: Path, title: str) -> None:
+    """Thumbnails (labelled boxes yellow, output circle red/green) in a grid; empty -> no file."""
+    if not items:
+        if path.exists():
+            path.unlink()
+        return
+    tiles = []
+    for photo, ball in items[:48]:
+        tile = letterbox(photo.image)
+        for x0, y0, x1, y1 in photo.boxes:
+            off_x, off_y = (FRAME_W - photo.image.shape[1]) // 2, (FRAME_H - photo.image.shape[0]) // 2
+            cv2.rectangle(tile, (int(x0) + off_x, int(y0) + off_y),
+                          (int(x1) + off_x, int(y1) + off_y), (0, 255, 255), 1)
+        if ball is not None:
+            off_x, off_y = (FRAME_W - photo.image.shape[1]) // 2, (FRAME_H - photo.image.shape[0]) // 2
+            cv2.circle(tile, (int(ball.x) + off_x, int(ball.y) + off_y), max(int(ball.radius), 2),
+                       (0, 0, 255) if ball.close else (0, 255, 0), 1)
+        cv2.putText(tile, photo.file[:34], (2, 236), cv2.FONT_HERSHEY_SIMPLEX, 0.33,
+                    (255, 255, 255), 1, cv2.LINE_AA)
+        tiles.append(tile)
+    columns = 6
+    while len(tiles) % columns:
+        tiles.append(np.zeros_like(tiles[0]))
+    rows = [np.hstack(tiles[i:i + columns]) for i in range(0, len(tiles), columns)]
+    sheet = np.vstack(rows)
+    header = np.zeros((24, sheet.shape[1], 3), np.uint8)
+    cv2.putText(header, title, (4, 17), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1,
+                cv2.LINE_AA)
+    cv2.imwrite(str(path), np.vstack([header, sheet]))
+
+
+# -- main ------------------------------------------------------------------------------------
+def markdown(report: dict) -> str:
+    lines = [f'Real photos, split "{report["split"]}" (HSV limits from the first 30 % of each '
+             'source; time per letterboxed 320x240 frame, one OpenCV thread)', '',
+             '| source | detector | rate | rate, untagged | FP/output | on negatives '
+             '| median err px | close agrees | time median / p90 / max ms |',
+             '|---|---|---|---|---|---|---|---|---|']
+    for source, entry in report['sources'].items():
+        for name in DETECTORS:
+            s = entry['detectors'][name]
+            t = entry['timing'][name]
+            plain = s['rate_by_tag'].get('plain', {}).get('rate')
+            lines.append(
+                f'| {source} | {name} | {s["detection_rate"]} | {plain} | '
+                f'{s["false_positives_per_output"]} | {s["detections_on_negatives"]}/'
+                f'{s["images_without_ball"]} | {s["median_centre_error_px"]} | '
+                f'{s["close_flag_agreement"]} | {t["median_ms"]} / {t["p90_ms"]} / '
+                f'{t["max_ms"]} |')
+    tags = sorted({tag for e in report['sources'].values()
+                   for tag in e['detectors']['ours']['rate_by_tag']})
+    lines += ['', 'Detection rate by hard-case tag (ours / bare; images)', '',
+              '| tag | ' + ' | '.join(report['sources']) + ' |',
+              '|---|' + '---|' * len(report['sources'])]
+    for tag in tags:
+        cells = []
+        for entry in report['sources'].values():
+            ours = entry['detectors']['ours']['rate_by_tag'].get(tag)
+            bare = entry['detectors']['bare']['rate_by_tag'].get(tag)
+            cells.append('-' if ours is None else
+                         f'{ours["rate"]:.2f} / {bare["rate"]:.2f} ({ours["images"]})')
+        lines.append(f'| {tag} | ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--stills', type=Path, default=STILLS)
+    parser.add_argument('--split', choices=('all', 'dev', 'held'), default='all',
+                        help='measured images to report: dev, held or both (all)')
+    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--sheets', action='store_true', default=True)
+    parser.add_argument('--no-sheets', dest='sheets', action='store_false')
+    parser.add_argument('--output', type=Path, default=RESULTS / 'detector_real.json')
+    args = parser.parse_args(argv)
+    cv2.setNumThreads(1)
+    photos = load_stills(args.stills)
+    sources = sorted({p.source for p in photos})
+    limits = {}
+    for source in sources:
+        rng = np.random.default_rng(0)
+        pixels = [ball_pixels(p.image, box, rng=rng) for p in photos
+                  if p.source == source and p.split == 'calibration' for box in p.boxes]
+        limits[source] = calibrate_hsv(np.vstack(pixels))
+    measured = [p for p in photos if p.split != 'calibration'
+                and (args.split == 'all' or p.split == args.split)]
+    report = {'machine': f'{platform.machine()}, Python {platform.python_version()}, '
+                         f'OpenCV {cv2.__version__}',
+              'opencv_threads': cv2.getNumThreads(), 'split': args.split,
+              'protocol': 'see the docstring of bench/bench_detector_real.py',
+              'stills': str(args.stills), 'sources': {}}
+    for source in sources:
+        subset = [p for p in measured if p.source == source]
+        entry = {'hsv_limits': limits[source], 'images': len(subset),
+                 'calibration_images': sum(p.source == source and p.split == 'calibration'
+                                           for p in photos),
+                 'detectors': {}, 'per_image': {}}
+        for name, make in DETECTORS.items():
+            results, misses, false = [], [], []
+            for photo in subset:
+                h, w = photo.image.shape[:2]
+                params = DetectorParams(**limits[source], frame_width=w, frame_height=h)
+                ball = make(params).detect(photo.image)
+                result = evaluate(photo, ball, params.close_radius_px)
+                results.append(result)
+                if photo.boxes and not result['hit']:
+                    misses.append((photo, ball))
+                if result['false_positive']:
+                    false.append((photo, ball))
+            entry['detectors'][name] = summarise(results)
+            entry['per_image'][name] = results
+            if args.sheets and name == 'ours':
+                contact_sheet(misses, RESULTS / f'detector_real_misses_{source}.png',
+                              f'{source}: misses of ours ({len(misses)}), boxes yellow')
+                contact_sheet(false, RESULTS / f'detector_real_false_{source}.png',
+                              f'{source}: false positives of ours ({len(false)})')
+        entry['timing'] = time_detectors(subset, limits, args.repeats)
+        report['sources'][source] = entry
+    table = markdown(report)
+    print(table)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    args.output.write_text(json.dumps(report, indent=1) + '\n')
+    args.output.with_suffix('.md').write_text(table + '\n')
+    print(f'\nsaved {args.output} and {args.output.with_suffix(".md")}')
+    return report
+
+
+if __name__ == '__main__':
+    main()
