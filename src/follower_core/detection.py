@@ -219,6 +219,9 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10) for gy in np.lin
                   if gx * gx + gy * gy <= 0.81])
 
 
+_RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
+
+
 def _hsv_band(hsv: np.ndarray, h_min: int, s_min: int, v_min: int, h_max: int, s_max: int,
               v_max: int) -> np.ndarray:
     """inRange with a hue band that wraps around 180 when h_min > h_max (red)."""
@@ -342,6 +345,14 @@ class BallDetector:
         keep[labels[seed > 0]] = 255
         keep[0] = 0
         grown = keep[labels]
+        # Grown up to the limiting circle on much of its rim: the wide band goes on beyond the
+        # ball (a background of similar colour), and the clipped growth would be a disc made
+        # by the limit itself. Keep the strict blob then.
+        rim = cv2.subtract(limit, cv2.erode(limit, _RIM_KERNEL))
+        rim = cv2.bitwise_and(rim, cv2.bitwise_not(seed))
+        rim_pixels = cv2.countNonZero(rim)
+        if rim_pixels and cv2.countNonZero(cv2.bitwise_and(grown, rim)) > 0.25 * rim_pixels:
+            return seed, x0, y0
         if self._close is not None:
             grown = cv2.morphologyEx(grown, cv2.MORPH_CLOSE, self._close)
         return grown, x0, y0
