@@ -75,7 +75,7 @@ class DetectorParams:
     grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
     grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
     max_candidates: int = 4        # largest blobs examined per frame (bounds the work)
-    max_hough: int = 1             # blobs per frame that may get a HoughCircles pass
+    max_hough: int = 2             # blobs per frame that may get a HoughCircles pass
     frame_width: int = 320         # px
     frame_height: int = 240        # px
 
