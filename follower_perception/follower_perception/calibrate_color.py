@@ -28,6 +28,7 @@ from follower_core.color_calibration import (Circle, brightness, calibrate, fit_
                                              mask_preview, params_yaml, read_frames,
                                              read_label_circles, with_limits)
 from follower_core.detection import BallDetector, DetectorParams
+from follower_core.tracking import BallTracker
 
 BRIGHTNESS_FACTORS = (0.7, 1.0, 1.3)
 
@@ -99,6 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help='fraction s_min and v_min are lowered by (default %(default)s)')
     parser.add_argument('--hue-margin', type=int, default=3,
                         help='hue units added on both sides of the band (default %(default)s)')
+    parser.add_argument('--no-track', action='store_true',
+                        help='measure video frame by frame, without the tracking the node uses')
     parser.add_argument('--close-radius', type=float, default=DetectorParams.close_radius_px,
                         help='close_radius_px to write (px, default %(default)s)')
     parser.add_argument('--output', type=Path, default=Path('ball_detector_calibrated.yaml'),
@@ -152,8 +155,14 @@ def run(args: argparse.Namespace) -> dict:
           f'{" (wraps around 180)" if limits["h_min"] > limits["h_max"] else ""}, '
           f's {limits["s_min"]}..255, v {limits["v_min"]}..255')
     detector = BallDetector(params)
+    # Video is measured as the node sees it: tracked over consecutive frames.
+    video = not Path(args.source).is_dir() and Path(args.source).suffix.lower() not in (
+        '.jpg', '.jpeg', '.png', '.bmp', '.tif', '.tiff', '.webp')
+    track = video and not args.no_track and args.step == 1
+    report['tracked'] = track
     for factor in BRIGHTNESS_FACTORS:
-        found = [detector.detect(brightness(f, factor) if factor != 1.0 else f) is not None
+        find = BallTracker(detector).update if track else detector.detect
+        found = [find(brightness(f, factor) if factor != 1.0 else f) is not None
                  for f in small]
         label = {0.7: 'brightness -30 %', 1.0: 'as recorded', 1.3: 'brightness +30 %'}[factor]
         if visible is None:

@@ -1,0 +1,101 @@
+"""Ball tracking over video frames: continuity rejects flickering clutter, a region of interest
+makes the common case cheap.
+
+``BallTracker(detector, params).update(frame)`` is called once per frame, in order (no clock:
+a frame is the time step). While a ball is tracked, the detector first searches a region of
+interest around its last position (``roi_scale`` radii, at least ``roi_min`` px on each side);
+when that finds nothing, the whole frame is searched. A ball found while nothing is tracked
+is only reported once it has been seen ``confirm_frames`` frames in a row at consistent
+places (within ``gate_scale`` radii + 4 px of the previous sighting): same-colour clutter that
+flickers in and out of the mask (sunlit leaves, reflections) is not reported. After
+``max_misses`` frames without a sighting the track is dropped; missed frames report None
+(no extrapolation: the robot must not chase a guess).
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from follower_core.detection import Ball, BallDetector
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """Thresholds of :class:`BallTracker`, validated on construction."""
+
+    confirm_frames: int = 2     # frames in a row a new ball must be seen before it is reported
+    max_misses: int = 3         # frames without a sighting after which the track is dropped
+    roi_scale: float = 3.0      # half side of the search region in ball radii
+    roi_min: int = 24           # px, smallest half side of the search region
+    gate_scale: float = 2.0     # radii a confirming sighting may move between frames
+
+    def __post_init__(self) -> None:
+        problems = []
+        for name, low, high in (('confirm_frames', 1, 30), ('max_misses', 0, 300),
+                                ('roi_min', 4, 4096)):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) \
+                    or not low <= value <= high:
+                problems.append(f'{name} must be an integer in {low}..{high}, got {value!r}')
+        for name, low, high in (('roi_scale', 1.0, 50.0), ('gate_scale', 0.1, 50.0)):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float, np.number)) or isinstance(value, bool) \
+                    or not np.isfinite(value) or not low <= value <= high:
+                problems.append(f'{name} must be a number in [{low}, {high}], got {value!r}')
+        if problems:
+            raise ValueError('invalid TrackerParams: ' + '; '.join(problems))
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as a plain dict."""
+        return asdict(self)
+
+
+class BallTracker:
+    """Frame-to-frame tracking around a :class:`BallDetector` (see the module docstring)."""
+
+    def __init__(self, detector: BallDetector, params: TrackerParams | None = None) -> None:
+        self.detector = detector
+        self.params = params if params is not None else TrackerParams()
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the track (e.g. after the camera moved abruptly)."""
+        self._last: Ball | None = None      # last sighting (tracked or being confirmed)
+        self._streak = 0                    # consecutive consistent sightings
+        self._misses = 0
+        self.tracking = False
+        self.roi_searches = 0
+        self.full_searches = 0
+
+    def _roi(self, ball: Ball) -> tuple[int, int, int, int]:
+        half = max(self.params.roi_scale * ball.radius, self.params.roi_min)
+        return (int(ball.x - half), int(ball.y - half), int(np.ceil(ball.x + half)),
+                int(np.ceil(ball.y + half)))
+
+    def update(self, frame_bgr: np.ndarray) -> Ball | None:
+        """The ball in this frame, or None (not seen, or not yet confirmed)."""
+        ball = None
+        if self._last is not None:
+            self.roi_searches += 1
+            ball = self.detector.detect(frame_bgr, roi=self._roi(self._last))
+        if ball is None:
+            self.full_searches += 1
+            ball = self.detector.detect(frame_bgr)
+        if ball is None:
+            self._misses += 1
+            if self._misses > self.params.max_misses or not self.tracking:
+                self._last, self._streak, self.tracking = None, 0, False
+            return None
+        consistent = self._last is not None and np.hypot(
+            ball.x - self._last.x, ball.y - self._last.y) <= (
+            self.params.gate_scale * max(ball.radius, self._last.radius) + 4.0)
+        self._streak = self._streak + 1 if consistent else 1
+        self._last, self._misses = ball, 0
+        if self.tracking and not consistent:
+            # A jump: treat it as a new ball that has to be confirmed.
+            self.tracking = False
+        if self._streak >= self.params.confirm_frames:
+            self.tracking = True
+        return ball if self.tracking else None
