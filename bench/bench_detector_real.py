@@ -13,12 +13,14 @@ Protocol (the same for every detector):
   (HSV limits only); the remaining 70 % is *measured*. The measured part is split again,
   alternately, into *dev* (looked at while the detector was developed) and *held* (only run
   for the final figures). ``--split`` picks which one the tables show (default: all measured).
-* **HSV calibration rule** (:func:`calibrate_hsv`): pixels of the disc of radius 0.8 x half the
+* **HSV calibration rule** (``follower_core.color_calibration``, the one the calibrate_color
+  tool uses, with tolerance 0 and hue margin 0): pixels of the disc of radius 0.6 x half the
   shorter box side around each labelled box centre in the calibration split, at most 400 per
   ball (so every ball weighs about the same); hue centre = circular mean; hue band = 5th..95th
   percentile of the hue offsets from the centre (wraps around 180 when needed); ``s_min`` =
   10th percentile of S, ``v_min`` = 5th percentile of V, ``s_max`` = ``v_max`` = 255. The
   limits are given to both detectors unchanged.
+* **Baseline**: ``follower_core.detection_baseline.BareFig2``, the paper's bare Fig. 2 pipeline.
 * A **hit** is an output centre inside a labelled box (any box of the image). Figures: detection
   rate (hits / images with a ball), false positives per output (outputs whose centre lies in no
   box, over all outputs, negatives included), detections on images without a ball, median
@@ -55,7 +57,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'src'))
 
+from follower_core.color_calibration import Circle, calibrate  # noqa: E402
 from follower_core.detection import Ball, BallDetector, DetectorParams  # noqa: E402
+from follower_core.detection_baseline import BareFig2  # noqa: E402
 
 
 
@@ -97,7 +101,8 @@ def load_stills(folder: Path) -> list[Photo]:
     order: dict[str, list[Photo]] = defaultdict(list)
     with open(folder / 'images.csv', newline='') as handle:
         for row in csv.DictReader(handle):
-            photo = Photo(row['source'], row['file'], row['hard_cases'].split(';'))
+            photo = Photo(row['source'], row['file'], row['hard_cases'].split(';'),
+                          split=row.get('split', ''))
             image = cv2.imread(str(folder / row['source'] / row['file']), cv2.IMREAD_COLOR)
             if image is None:
                 raise SystemExit(f'cannot read {folder / row["source"] / row["file"]}')
@@ -118,6 +123,8 @@ def load_stills(folder: Path) -> list[Photo]:
     for source_photos in order.values():
         n_cal = int(np.ceil(CALIBRATION_FRACTION * len(source_photos)))
         for index, photo in enumerate(source_photos):
+            if photo.split:
+                continue  # the folder says (test/data/real_stills: calibration / test)
             if index < n_cal:
                 photo.split = 'calibration'
             else:
@@ -125,85 +132,12 @@ def load_stills(folder: Path) -> list[Photo]:
     return list(photos.values())
 
 
-# -- the calibration rule --------------------------------------------------------------------
-def ball_pixels(image: np.ndarray, box: tuple[float, float, float, float],
-                limit: int = 400, rng: np.random.Generator | None = None) -> np.ndarray:
-    """HSV pixels (N x 3) of the inner disc (0.8 x half the shorter side) of one box."""
-    x0, y0, x1, y1 = box
-    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-    radius = 0.6 * min(x1 - x0, y1 - y0) / 2
-    hsv = cv2.cvtColor(image, cv2.COLOR_BGR2HSV)
-    yy, xx = np.mgrid[0:image.shape[0], 0:image.shape[1]]
-    inside = (xx + 0.5 - cx) ** 2 + (yy + 0.5 - cy) ** 2 <= max(radius, 0.75) ** 2
-    pixels = hsv[inside].astype(np.int32)
-    if len(pixels) > limit:
-        rng = rng or np.random.default_rng(0)
-        pixels = pixels[rng.choice(len(pixels), limit, replace=False)]
-    return pixels
-
-
-def calibrate_hsv(pixels: np.ndarray) -> dict[str, int]:
-    """The documented rule: hue 5..95 % around the circular mean, S >= p10, V >= p5."""
-    hue = pixels[:, 0].astype(np.float64)
-    angle = hue * (2 * np.pi / 180)
-    centre = (np.degrees(np.arctan2(np.sin(angle).mean(), np.cos(angle).mean())) / 2) % 180
-    offset = (hue - centre + 90) % 180 - 90
-    low = int(np.floor(centre + np.percentile(offset, 5))) % 180
-    high = int(np.ceil(centre + np.percentile(offset, 95))) % 180
-    return {'h_min': low, 'h_max': high,
-            's_min': int(np.percentile(pixels[:, 1], 10)), 's_max': 255,
-            'v_min': int(np.percentile(pixels[:, 2], 5)), 'v_max': 255}
-
-
-# -- the baseline: the paper's bare Fig. 2 pipeline ------------------------------------------
-class BareFig2:
-    """HSV inRange -> open/close (5x5 ellipse) -> median 5 -> Gaussian 9/2 -> HoughCircles ->
-    the circle whose disc has the highest mask fraction. No other rejection, no fallback.
-    Hough settings are the repository's former defaults (dp 1, min_dist 20, param1 100,
-    param2 14, radius 5..130 px); the HSV limits come from the calibration rule."""
-
-    def __init__(self, params: DetectorParams) -> None:
-        self.params = params
-        self.kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
-
-    def detect(self, frame: np.ndarray) -> Ball | None:
-        p = self.params
-        if frame.shape[1] != p.frame_width or frame.shape[0] != p.frame_height:
-            frame = cv2.resize(frame, p.frame_size, interpolation=cv2.INTER_AREA)
-        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
-        if p.h_min <= p.h_max:
-            mask = cv2.inRange(hsv, np.array(p.hsv_lower, np.uint8),
-                               np.array(p.hsv_upper, np.uint8))
-        else:
-            mask = cv2.inRange(hsv, np.array((p.h_min, p.s_min, p.v_min), np.uint8),
-                               np.array((179, p.s_max, p.v_max), np.uint8)) | cv2.inRange(
-                hsv, np.array((0, p.s_min, p.v_min), np.uint8),
-                np.array((p.h_max, p.s_max, p.v_max), np.uint8))
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, self.kernel)
-        mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, self.kernel)
-        mask = cv2.medianBlur(mask, 5)
-        blurred = cv2.GaussianBlur(mask, (9, 9), 2.0)
-        circles = cv2.HoughCircles(blurred, cv2.HOUGH_GRADIENT, 1.0, 20.0, param1=100.0,
-                                   param2=14.0, minRadius=5, maxRadius=130)
-        if circles is None:
-            return None
-        best, best_fill = None, -1.0
-        height, width = mask.shape
-        for x, y, r in circles.reshape(-1, 3):
-            x0, x1 = max(int(x - r), 0), min(int(x + r) + 1, width)
-            y0, y1 = max(int(y - r), 0), min(int(y + r) + 1, height)
-            if x0 >= x1 or y0 >= y1:
-                continue
-            yy, xx = np.mgrid[y0:y1, x0:x1]
-            disc = (xx - x) ** 2 + (yy - y) ** 2 <= r * r
-            if not disc.any():
-                continue
-            fill = float((mask[y0:y1, x0:x1][disc] > 0).mean())
-            if fill > best_fill:
-                best, best_fill = (float(x), float(y), float(r)), fill
-        if best is None:
-            return None
-        return Ball(best[0], best[1], best[2], best[2] > p.close_radius_px, best_fill)
+# -- the calibration rule: follower_core.color_calibration (one rule for tool and bench) -----
+def calibrate_source(photos: list[Photo]) -> dict[str, int]:
+    """HSV limits from the labelled balls of the calibration photos (tolerance 0, margin 0)."""
+    return calibrate([(p.image, Circle((b[0] + b[2]) / 2, (b[1] + b[3]) / 2,
+                                       min(b[2] - b[0], b[3] - b[1]) / 2))
+                      for p in photos for b in p.boxes])
 
 
 DETECTORS: dict[str, Callable[[DetectorParams], object]] = {
@@ -370,7 +304,7 @@ def markdown(report: dict) -> str:
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--stills', type=Path, default=STILLS)
-    parser.add_argument('--split', choices=('all', 'dev', 'held'), default='all',
+    parser.add_argument('--split', choices=('all', 'dev', 'held', 'test'), default='all',
                         help='measured images to report: dev, held or both (all)')
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--sheets', action='store_true', default=True)
@@ -382,10 +316,8 @@ def main(argv: list[str] | None = None) -> dict:
     sources = sorted({p.source for p in photos})
     limits = {}
     for source in sources:
-        rng = np.random.default_rng(0)
-        pixels = [ball_pixels(p.image, box, rng=rng) for p in photos
-                  if p.source == source and p.split == 'calibration' for box in p.boxes]
-        limits[source] = calibrate_hsv(np.vstack(pixels))
+        limits[source] = calibrate_source([p for p in photos if p.source == source
+                                           and p.split == 'calibration'])
     measured = [p for p in photos if p.split != 'calibration'
                 and (args.split == 'all' or p.split == args.split)]
     report = {'machine': f'{platform.machine()}, Python {platform.python_version()}, '

@@ -1,0 +1,125 @@
+"""The detector on real photos (test/data/real_stills, a labelled subset of three public sets).
+
+HSV limits per source are those the real-photo benchmark calibrated from the first 30 % of each
+full set (test/data/real_stills/hsv_limits.json); the photos here tagged ``test`` come from the
+measured part, never from the calibration part. Floors are set below what the detector reaches
+here, above what the paper's bare Fig. 2 pipeline reaches, so that a regression breaks them.
+"""
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from follower_core.color_calibration import Circle, calibrate, read_label_circles
+from follower_core.detection import BallDetector, DetectorParams
+from follower_core.detection_baseline import BareFig2
+
+DATA = Path(__file__).resolve().parents[1] / 'data' / 'real_stills'
+LIMITS = json.loads((DATA / 'hsv_limits.json').read_text())['limits']
+SOURCES = sorted(LIMITS)
+
+
+def photos(split: str) -> list[dict]:
+    with open(DATA / 'images.csv', newline='') as handle:
+        rows = [r for r in csv.DictReader(handle) if r['split'] == split]
+    boxes: dict[tuple[str, str], list[tuple[int, int, int, int]]] = {}
+    with open(DATA / 'labels.csv', newline='') as handle:
+        for r in csv.DictReader(handle):
+            boxes.setdefault((r['source'], r['file']), [])
+            if r['x_min']:
+                boxes[(r['source'], r['file'])].append(
+                    tuple(int(r[k]) for k in ('x_min', 'y_min', 'x_max', 'y_max')))
+    for row in rows:
+        row['image'] = cv2.imread(str(DATA / row['source'] / row['file']), cv2.IMREAD_COLOR)
+        assert row['image'] is not None, row['file']
+        row['boxes'] = boxes[(row['source'], row['file'])]
+    return rows
+
+
+TEST = photos('test')
+
+
+def outcomes(make, source: str) -> tuple[int, int, int, int, list[float]]:
+    """(images with a ball, hits, negatives, detections on negatives, centre errors)."""
+    positives = hits = negatives = false = 0
+    errors = []
+    for photo in (p for p in TEST if p['source'] == source):
+        height, width = photo['image'].shape[:2]
+        params = DetectorParams(**LIMITS[source], frame_width=width, frame_height=height)
+        ball = make(params).detect(photo['image'])
+        if not photo['boxes']:
+            negatives += 1
+            false += ball is not None
+            continue
+        positives += 1
+        inside = [b for b in photo['boxes'] if ball is not None
+                  and b[0] <= ball.x <= b[2] + 1 and b[1] <= ball.y <= b[3] + 1]
+        if inside:
+            hits += 1
+            x0, y0, x1, y1 = inside[0]
+            if x0 > 0 and y0 > 0 and x1 < width - 1 and y1 < height - 1:
+                errors.append(float(np.hypot(ball.x - (x0 + x1 + 1) / 2,
+                                             ball.y - (y0 + y1 + 1) / 2)))
+    return positives, hits, negatives, false, errors
+
+
+# Floors on the 8 photos with a ball per source (and 2 without, where the source has any):
+# ours reaches 4, 7 and 7 hits here; the bare Fig. 2 pipeline 2, 6 and 7.
+FLOORS = {'andrepool_robocup_ml': 4, 'ioliva0_solid-disco': 7, 'raphacnas_LimelightAI': 7}
+# How many more correct outputs (hits minus detections on photos without a ball) ours needs.
+MARGIN = {'andrepool_robocup_ml': 2, 'ioliva0_solid-disco': 1, 'raphacnas_LimelightAI': 0}
+
+
+@pytest.mark.parametrize('source', SOURCES)
+def test_real_photos_detection_rate_floor(source: str) -> None:
+    positives, hits, _, _, _ = outcomes(BallDetector, source)
+    assert positives == 8
+    assert hits >= FLOORS[source], f'{source}: {hits}/{positives} balls found'
+
+
+@pytest.mark.parametrize('source', SOURCES)
+def test_real_photos_beat_the_bare_fig2_pipeline(source: str) -> None:
+    _, ours, _, ours_false, _ = outcomes(BallDetector, source)
+    _, bare, _, bare_false, _ = outcomes(BareFig2, source)
+    assert ours - ours_false >= bare - bare_false + MARGIN[source]
+
+
+def test_real_photos_without_a_ball_teal_set_stays_empty() -> None:
+    _, _, negatives, false, _ = outcomes(BallDetector, 'raphacnas_LimelightAI')
+    assert negatives == 2 and false == 0
+
+
+@pytest.mark.parametrize('source', ['andrepool_robocup_ml', 'ioliva0_solid-disco'])
+def test_real_photos_centre_error_is_small(source: str) -> None:
+    """Median distance of the output centre to the box centre, boxes not cut by the border."""
+    *_, errors = outcomes(BallDetector, source)
+    assert len(errors) >= 3
+    assert float(np.median(errors)) <= 2.0
+
+
+def test_calibration_rule_on_the_committed_calibration_photos_brackets_the_ball_colour() -> None:
+    """The rule on the committed calibration photos of the teal set: the band holds the
+    labelled balls' hue (teal, ~83) and rejects the yellow and tennis balls' hue."""
+    circles = read_label_circles(DATA / 'labels.csv')
+    examples = []
+    for photo in photos('calibration'):
+        if photo['source'] == 'raphacnas_LimelightAI':
+            examples += [(photo['image'], c) for c in circles[photo['file']]]
+    limits = calibrate(examples)
+    assert limits['h_min'] <= 83 <= limits['h_max']
+    assert limits['h_min'] > 45 and limits['h_max'] < 100
+    assert limits['s_max'] == limits['v_max'] == 255
+
+
+def test_calibration_rule_handles_the_red_hue_wrap() -> None:
+    frame = np.zeros((60, 60, 3), np.uint8)
+    frame[:, :30] = cv2.cvtColor(np.uint8([[[176, 200, 200]]]), cv2.COLOR_HSV2BGR)
+    frame[:, 30:] = cv2.cvtColor(np.uint8([[[3, 200, 200]]]), cv2.COLOR_HSV2BGR)
+    limits = calibrate([(frame, Circle(30, 30, 28))])
+    assert limits['h_min'] > limits['h_max']  # wraps around 180
+    assert limits['h_min'] >= 170 and limits['h_max'] <= 8
