@@ -24,6 +24,7 @@ setup(
     entry_points={
         'console_scripts': [
             'ball_detector = follower_perception.ball_detector_node:main',
+            'calibrate_color = follower_perception.calibrate_color:main',
         ],
     },
 )
