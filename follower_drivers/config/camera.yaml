@@ -10,3 +10,10 @@ camera:
     height: 240               # px, 16..4096
     resize_mode: crop         # crop (centre-crop to 4:3 first) | stretch
     frame_id: camera_link       # header.frame_id of the images
+    # v4l2 only (a video file or the simulator ignores them); applied at once when set.
+    # Automatic exposure and white balance shift the ball's colour out of its HSV band.
+    pixel_format: auto        # auto (MJPG, else YUYV, else the device's) | MJPG | YUYV | device
+    auto_exposure: false      # false: fixed exposure
+    exposure: -1.0            # device units (uvcvideo: 100 us); -1 = lock the current value
+    auto_white_balance: false # false: fixed white balance
+    wb_temperature: -1        # K, 1000..15000; -1 = lock the current value

@@ -19,6 +19,7 @@ import abc
 import os
 import re
 import threading
+from dataclasses import dataclass
 from typing import Any
 
 import cv2
@@ -147,7 +148,13 @@ class V4l2Camera(_CaptureCamera):
     """A V4L2 webcam by index or /dev/videoN path."""
 
     def __init__(self, device: str | int = 0, width: int = FRAME_WIDTH,
-                 height: int = FRAME_HEIGHT, resize_mode: str = 'crop') -> None:
+                 height: int = FRAME_HEIGHT, resize_mode: str = 'crop',
+                 controls: CameraControls | None = None, capture: Any = None) -> None:
+        self.control_report: list[str] = []
+        if capture is not None:  # an already opened capture (tests, other V4L2 wrappers)
+            super().__init__(capture, f'camera {device}', width, height, resize_mode)
+            self.set_controls(controls or CameraControls())
+            return
         target = parse_video_device(device)
         path = f'/dev/video{target}' if isinstance(target, int) else target
         if not os.path.exists(path):
@@ -157,6 +164,94 @@ class V4l2Camera(_CaptureCamera):
         # Ask the device for the working size; fit_frame() still crops/resizes whatever it gives.
         capture.set(cv2.CAP_PROP_FRAME_WIDTH, width)
         capture.set(cv2.CAP_PROP_FRAME_HEIGHT, height)
+        self.set_controls(controls or CameraControls())
+
+    def set_controls(self, controls: CameraControls) -> list[str]:
+        """Apply exposure / white balance / pixel format now; returns what the device took."""
+        self.controls = controls
+        self.control_report = apply_camera_controls(self._capture, controls)
+        return self.control_report
+
+
+PIXEL_FORMATS = ('auto', 'MJPG', 'YUYV', 'device')
+# OpenCV's V4L2 backend passes CAP_PROP_AUTO_EXPOSURE through as V4L2_CID_EXPOSURE_AUTO:
+# 1 = manual exposure, 3 = aperture priority (automatic).
+V4L2_EXPOSURE_MANUAL, V4L2_EXPOSURE_AUTO = 1.0, 3.0
+
+
+@dataclass(frozen=True)
+class CameraControls:
+    """Exposure, white balance and pixel format a V4L2 camera is asked for.
+
+    Automatic exposure and white balance shift the ball's colour out of the calibrated HSV band
+    as the scene changes, so both are fixed by default. ``exposure`` and ``wb_temperature`` of
+    -1 mean "keep the value the device has when the automatic mode is switched off" (it is read
+    back and written again, so the setting is locked). ``pixel_format`` 'auto' asks for MJPG,
+    then YUYV, and keeps the device's format when neither is accepted; 'device' asks nothing.
+    """
+
+    pixel_format: str = 'auto'
+    auto_exposure: bool = False
+    exposure: float = -1.0          # device units (uvcvideo: 100 us), -1 = lock the current
+    auto_white_balance: bool = False
+    wb_temperature: int = -1        # K, -1 = lock the current
+
+    def __post_init__(self) -> None:
+        if self.pixel_format not in PIXEL_FORMATS:
+            raise ValueError(f'pixel_format {self.pixel_format!r} is not one of {PIXEL_FORMATS}')
+        if not (self.exposure == -1.0 or 0.0 < self.exposure <= 1e6):
+            raise ValueError(f'exposure must be -1 (lock current) or in (0, 1e6], got '
+                             f'{self.exposure}')
+        if not (self.wb_temperature == -1 or 1000 <= self.wb_temperature <= 15000):
+            raise ValueError(f'wb_temperature must be -1 (lock current) or 1000..15000 K, got '
+                             f'{self.wb_temperature}')
+
+
+def _fourcc_text(value: float) -> str:
+    code = int(value)
+    return ''.join(chr((code >> (8 * i)) & 0xFF) for i in range(4)).strip('\x00')
+
+
+def apply_camera_controls(capture: Any, controls: CameraControls) -> list[str]:
+    """Ask an opened cv2.VideoCapture (or an object with the same get/set) for the controls.
+
+    Returns one line per control saying what the device accepted (read back with get), for the
+    log; a control the device refuses is reported, never an error: many webcams lack some.
+    """
+    report = []
+    if controls.pixel_format != 'device':
+        wanted = ['MJPG', 'YUYV'] if controls.pixel_format == 'auto' else [controls.pixel_format]
+        got = None
+        for name in wanted:
+            capture.set(cv2.CAP_PROP_FOURCC, cv2.VideoWriter_fourcc(*name))
+            if _fourcc_text(capture.get(cv2.CAP_PROP_FOURCC)) == name:
+                got = name
+                break
+        report.append(f'pixel format {got}' if got else
+                      f'pixel format: device refused {"/".join(wanted)}, keeps '
+                      f'{_fourcc_text(capture.get(cv2.CAP_PROP_FOURCC)) or "its own"}')
+
+    def setting(name: str, prop: int, value: float) -> None:
+        accepted = bool(capture.set(prop, value))
+        now = capture.get(prop)
+        if accepted and now == value:
+            report.append(f'{name} {value:g}')
+        else:
+            report.append(f'{name}: device did not take {value:g} (reads {now:g})')
+
+    mode = V4L2_EXPOSURE_AUTO if controls.auto_exposure else V4L2_EXPOSURE_MANUAL
+    setting('auto exposure mode', cv2.CAP_PROP_AUTO_EXPOSURE, mode)
+    if not controls.auto_exposure:
+        exposure = controls.exposure if controls.exposure != -1.0 else capture.get(
+            cv2.CAP_PROP_EXPOSURE)
+        setting('exposure', cv2.CAP_PROP_EXPOSURE, float(exposure))
+    setting('auto white balance', cv2.CAP_PROP_AUTO_WB, 1.0 if controls.auto_white_balance
+            else 0.0)
+    if not controls.auto_white_balance:
+        temperature = controls.wb_temperature if controls.wb_temperature != -1 else \
+            capture.get(cv2.CAP_PROP_WB_TEMPERATURE)
+        setting('white balance temperature', cv2.CAP_PROP_WB_TEMPERATURE, float(temperature))
+    return report
 
 
 class SonarBackend(abc.ABC):
@@ -275,12 +370,15 @@ def make_motor_backend(backend: str, world: Any = None,
 def make_camera_backend(backend: str, *, video_path: str = '', loop: bool = True,
                         device: str | int = 0, width: int = FRAME_WIDTH,
                         height: int = FRAME_HEIGHT, resize_mode: str = 'crop', world: Any = None,
-                        lock: threading.Lock | None = None) -> CameraBackend:
-    """Build the named camera backend ('video', 'v4l2' or, inside sim_world, 'sim')."""
+                        lock: threading.Lock | None = None,
+                        controls: CameraControls | None = None) -> CameraBackend:
+    """Build the named camera backend ('video', 'v4l2' or, inside sim_world, 'sim').
+
+    ``controls`` (exposure, white balance, pixel format) only apply to a V4L2 device."""
     if backend == 'video':
         return VideoFileCamera(video_path, loop, width, height, resize_mode)
     if backend == 'v4l2':
-        return V4l2Camera(device, width, height, resize_mode)
+        return V4l2Camera(device, width, height, resize_mode, controls)
     if backend == 'sim' and world is not None:
         return SimCamera(world, lock or threading.Lock())
     raise _not_here('camera', backend, CAMERA_BACKENDS)
