@@ -22,7 +22,7 @@ ball_detector:
     min_radius:       2       # smallest ball radius in px, 1..1000
     max_radius:       130     # largest ball radius in px, 1..1000
     close_radius_px:  24.0    # px, radius above which the ball is close (red), 0..1000
-    min_fill:         0.7     # fraction 0.0..1.0 of a circle that must be ball-coloured
+    min_fill:         0.7     # fill 0.0..1.0 a clean blob needs for the sub-pixel refinement
     min_score:        0.3     # fill x outline 0.0..1.0 a candidate needs to be the ball
     min_outline:      0.5     # fraction 0.0..1.0 of the circle that must be a mask edge
     grow_hue_margin:  6       # hue units 0..90 a blob may grow by (highlight, shadow)
@@ -32,4 +32,10 @@ ball_detector:
     max_hough:        2       # blobs per frame that may get a HoughCircles pass, 0..64
     frame_width:      320     # width in px frames are resized to, 16..4096 (x_angle range)
     frame_height:     240     # height in px frames are resized to, 16..4096
+    confirm_frames:   1       # frames in a row a new ball must be seen before it is reported
+    max_misses:       3       # frames without a sighting after which the track is dropped
+    roi_scale:        3.0     # half side of the search region around the ball, in radii
+    roi_min:          24      # px, smallest half side of the search region
+    gate_scale:       2.0     # radii (+4 px) a sighting may move and still be the same ball
+    track:            true    # search around the last ball first, then the whole frame
     process_period:   0.005   # s between checks for a new frame (steady clock), read-only

@@ -35,6 +35,8 @@ from typing import Any, Mapping
 import cv2
 import numpy as np
 
+from follower_core.parameters import Table, from_dataclass
+
 RED_BGR = (0, 0, 255)
 GREEN_BGR = (0, 255, 0)
 
@@ -68,7 +70,7 @@ class DetectorParams:
     min_radius: int = 2            # px
     max_radius: int = 130          # px
     close_radius_px: float = 24.0  # px, radius above which the ball is "close" (red circle)
-    min_fill: float = 0.7          # fraction of the circle's disc that must be ball-coloured
+    min_fill: float = 0.7          # fill a clean blob needs for the sub-pixel refinement
     min_score: float = 0.3         # fill x outline a candidate needs to count as the ball
     min_outline: float = 0.5       # fraction of the circle that must be a mask edge
     grow_hue_margin: int = 6       # hue units the band is widened by when growing a blob
@@ -81,44 +83,21 @@ class DetectorParams:
 
     def __post_init__(self) -> None:
         problems = []
-        for name, upper in (('h_min', 179), ('h_max', 179), ('s_min', 255), ('s_max', 255),
-                            ('v_min', 255), ('v_max', 255)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) \
-                    or not 0 <= value <= upper:
-                problems.append(f'{name} must be an integer in 0..{upper}, got {value!r}')
-        for low, high in (('s_min', 's_max'), ('v_min', 'v_max')):
-            if not problems and getattr(self, low) > getattr(self, high):
-                problems.append(f'{low} ({getattr(self, low)}) must not exceed {high} '
-                                f'({getattr(self, high)})')
-        for name in ('morph_kernel', 'close_kernel', 'median_ksize', 'blur_ksize'):
-            value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) \
-                    or not 1 <= value <= 31:
-                problems.append(f'{name} must be an integer in 1..31, got {value!r}')
-            elif name not in ('morph_kernel', 'close_kernel') and value % 2 == 0:
-                problems.append(f'{name} must be odd, got {value}')
-        for name, low, high in (('blur_sigma', 0.0, 20.0), ('hough_dp', 1.0, 4.0),
-                                ('hough_min_dist', 1.0, 1000.0), ('hough_param1', 1.0, 255.0),
-                                ('hough_param2', 1.0, 255.0), ('close_radius_px', 0.0, 1000.0),
-                                ('min_fill', 0.0, 1.0), ('min_score', 0.0, 1.0),
-                                ('grow_s_factor', 0.0, 1.0), ('grow_v_factor', 0.0, 1.0),
-                                ('min_outline', 0.0, 1.0)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float, np.number)) or isinstance(value, bool) \
-                    or not np.isfinite(value) or not low <= value <= high:
-                problems.append(f'{name} must be a number in [{low}, {high}], got {value!r}')
-        for name, low, high in (('min_radius', 1, 1000), ('max_radius', 1, 1000),
-                                ('frame_width', 16, 4096), ('frame_height', 16, 4096),
-                                ('grow_hue_margin', 0, 90), ('max_candidates', 1, 64),
-                                ('max_hough', 0, 64)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) \
-                    or not low <= value <= high:
-                problems.append(f'{name} must be an integer in {low}..{high}, got {value!r}')
-        if not problems and self.min_radius > self.max_radius:
-            problems.append(f'min_radius ({self.min_radius}) must not exceed max_radius '
-                            f'({self.max_radius})')
+        for param in DETECTOR_TABLE:  # ranges, types and odd apertures: the table's rows
+            value = getattr(self, param.name)
+            if isinstance(value, np.integer):
+                object.__setattr__(self, param.name, int(value))
+            elif isinstance(value, np.floating):
+                object.__setattr__(self, param.name, float(value))
+            error = param.check(getattr(self, param.name))
+            if error is not None:
+                problems.append(error)
+        if not problems:
+            for low, high in (('s_min', 's_max'), ('v_min', 'v_max'),
+                              ('min_radius', 'max_radius')):
+                if getattr(self, low) > getattr(self, high):
+                    problems.append(f'{low} ({getattr(self, low)}) must not exceed {high} '
+                                    f'({getattr(self, high)})')
         if problems:
             raise ValueError('invalid DetectorParams: ' + '; '.join(problems))
 
@@ -159,6 +138,62 @@ class DetectorParams:
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict (the node's parameter names and values)."""
         return asdict(self)
+
+
+# The detector's parameters (the ball_detector node declares them from here): one row per
+# DetectorParams field, whose default is the field's. Every row is live.
+DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
+    'h_min': dict(description='lower hue limit (OpenCV hue = deg/2); above h_max the band '
+                  'wraps around 180 (red)', low=0, high=179),
+    'h_max': dict(description='upper hue limit (OpenCV hue = deg/2)', low=0, high=179),
+    's_min': dict(description='lower saturation limit', low=0, high=255),
+    's_max': dict(description='upper saturation limit', low=0, high=255),
+    'v_min': dict(description='lower value (brightness) limit', low=0, high=255),
+    'v_max': dict(description='upper value (brightness) limit', low=0, high=255),
+    'morph_kernel': dict(description='side of the elliptical opening kernel (1 = off)',
+                         unit='px', low=1, high=31),
+    'close_kernel': dict(description='side of the elliptical closing kernel (1 = off)',
+                         unit='px', low=1, high=31),
+    'median_ksize': dict(description='median filter aperture (1 = off)', unit='px', low=1,
+                         high=31, odd=True),
+    'blur_ksize': dict(description='Gaussian blur kernel before Hough', unit='px', low=1,
+                       high=31, odd=True),
+    'blur_sigma': dict(description='Gaussian blur sigma (0 = from the kernel size)',
+                       unit='px', low=0.0, high=20.0),
+    'hough_dp': dict(description='HoughCircles accumulator resolution divisor', low=1.0,
+                     high=4.0),
+    'hough_min_dist': dict(description='HoughCircles minimum distance between centres',
+                           unit='px', low=1.0, high=1000.0),
+    'hough_param1': dict(description='HoughCircles Canny high threshold', low=1.0,
+                         high=255.0),
+    'hough_param2': dict(description='HoughCircles accumulator votes for a circle (lower '
+                         'finds more, and more false, circles)', low=1.0, high=255.0),
+    'min_radius': dict(description='smallest ball radius', unit='px', low=1, high=1000),
+    'max_radius': dict(description='largest ball radius', unit='px', low=1, high=1000),
+    'close_radius_px': dict(description='radius above which the ball is close (red circle, '
+                            'the robot rests)', unit='px', low=0.0, high=1000.0),
+    'min_fill': dict(description='ball-coloured fraction of its disc a clean blob circle '
+                     'needs for its centre and radius to be refined from the blob (sub-pixel)',
+                     low=0.0, high=1.0),
+    'min_score': dict(description='fill x outline a candidate needs to be the ball',
+                      low=0.0, high=1.0),
+    'min_outline': dict(description='fraction of a circle that must be a mask edge (inside '
+                        'ball-coloured, just outside not)', low=0.0, high=1.0),
+    'grow_hue_margin': dict(description="hue units the band widens by when a blob grows into "
+                            "the ball's highlight and shadow", low=0, high=90),
+    'grow_s_factor': dict(description='s_min x this is the grown band\'s lower saturation',
+                          low=0.0, high=1.0),
+    'grow_v_factor': dict(description='v_min x this is the grown band\'s lower value',
+                          low=0.0, high=1.0),
+    'max_candidates': dict(description='largest mask blobs examined per frame (bounds the '
+                           'work)', low=1, high=64),
+    'max_hough': dict(description='blobs per frame that may get a HoughCircles pass (bounds '
+                      'the work)', low=0, high=64),
+    'frame_width': dict(description='width frames are resized to (x_angle range)', unit='px',
+                        low=16, high=4096),
+    'frame_height': dict(description='height frames are resized to', unit='px', low=16,
+                         high=4096),
+})
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,8 @@ makes the common case cheap.
 a frame is the time step). While a ball is tracked, the detector first searches a region of
 interest around its last position (``roi_scale`` radii, at least ``roi_min`` px on each side);
 when that finds nothing, the whole frame is searched. A ball found while nothing is tracked
-is only reported once it has been seen ``confirm_frames`` frames in a row at consistent
-places (within ``gate_scale`` radii + 4 px of the previous sighting): same-colour clutter that
+is only reported once it has been seen ``confirm_frames`` frames in a row (default 1: at
+once) at consistent places (within ``gate_scale`` radii + 4 px of the previous sighting): same-colour clutter that
 flickers in and out of the mask (sunlit leaves, reflections) is not reported. After
 ``max_misses`` frames without a sighting the track is dropped; missed frames report None
 (no extrapolation: the robot must not chase a guess).
@@ -19,37 +19,46 @@ from typing import Any
 import numpy as np
 
 from follower_core.detection import Ball, BallDetector
+from follower_core.parameters import Table, from_dataclass
 
 
 @dataclass(frozen=True)
 class TrackerParams:
     """Thresholds of :class:`BallTracker`, validated on construction."""
 
-    confirm_frames: int = 2     # frames in a row a new ball must be seen before it is reported
+    confirm_frames: int = 1     # frames in a row a new ball must be seen before it is reported
     max_misses: int = 3         # frames without a sighting after which the track is dropped
     roi_scale: float = 3.0      # half side of the search region in ball radii
     roi_min: int = 24           # px, smallest half side of the search region
     gate_scale: float = 2.0     # radii a confirming sighting may move between frames
 
     def __post_init__(self) -> None:
-        problems = []
-        for name, low, high in (('confirm_frames', 1, 30), ('max_misses', 0, 300),
-                                ('roi_min', 4, 4096)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) \
-                    or not low <= value <= high:
-                problems.append(f'{name} must be an integer in {low}..{high}, got {value!r}')
-        for name, low, high in (('roi_scale', 1.0, 50.0), ('gate_scale', 0.1, 50.0)):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float, np.number)) or isinstance(value, bool) \
-                    or not np.isfinite(value) or not low <= value <= high:
-                problems.append(f'{name} must be a number in [{low}, {high}], got {value!r}')
+        problems = [error for error in (param.check(getattr(self, param.name))
+                                        for param in TRACKER_TABLE) if error is not None]
         if problems:
             raise ValueError('invalid TrackerParams: ' + '; '.join(problems))
 
     def to_dict(self) -> dict[str, Any]:
         """All fields as a plain dict."""
         return asdict(self)
+
+
+# The tracker's parameters (the ball_detector node declares them from here); every row is live.
+TRACKER_TABLE: Table = from_dataclass(TrackerParams, {
+    'confirm_frames': dict(description='frames in a row a newly found ball must be seen at '
+                           'consistent places before it is reported (1 = at once; 2 rejects '
+                           'clutter that flickers, at one frame of delay)', unit='frames',
+                           low=1, high=30),
+    'max_misses': dict(description='frames without a sighting after which the track is '
+                       'dropped (missed frames report no ball)', unit='frames', low=0,
+                       high=300),
+    'roi_scale': dict(description='half side of the search region around the tracked ball, '
+                      'in ball radii', low=1.0, high=50.0),
+    'roi_min': dict(description='smallest half side of the search region', unit='px', low=4,
+                    high=4096),
+    'gate_scale': dict(description='radii (+4 px) a sighting may move from the last one and '
+                       'still count as the same ball', low=0.1, high=50.0),
+})
 
 
 class BallTracker:
