@@ -28,6 +28,7 @@ import cv2
 import numpy as np
 
 from follower_core.detection import BallDetector, DetectorParams
+from follower_core.tracking import TrackerParams
 
 INNER = 0.6
 PER_BALL = 400
@@ -199,14 +200,16 @@ def detection_rate(frames: Sequence[np.ndarray], params: DetectorParams,
                for f in frames) / len(frames)
 
 
-def params_yaml(params: DetectorParams, node_name: str = 'ball_detector',
-                note: str = '') -> str:
-    """The detector's parameter file (the layout of config/ball_detector.yaml)."""
+def params_yaml(params: DetectorParams, node_name: str = 'ball_detector', note: str = '',
+                tracker: TrackerParams | None = None) -> str:
+    """The detector's parameter file (the layout of config/ball_detector.yaml): every
+    DetectorParams and TrackerParams field; the node's own rows keep their defaults."""
     lines = [YAML_HEADER.rstrip('\n')]
     if note:
         lines += [f'# {line}' for line in note.splitlines()]
     lines += [f'{node_name}:', '  ros__parameters:']
-    for name, value in params.to_dict().items():
+    values = {**params.to_dict(), **(tracker or TrackerParams()).to_dict()}
+    for name, value in values.items():
         text = repr(float(value)) if isinstance(value, float) else str(int(value))
         lines.append(f'    {name}: {text}')
     return '\n'.join(lines) + '\n'

@@ -255,6 +255,7 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10) for gy in np.lin
 
 
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
+HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
 
 
 def _hsv_band(hsv: np.ndarray, h_min: int, s_min: int, v_min: int, h_max: int, s_max: int,
@@ -336,8 +337,10 @@ class BallDetector:
                     best = candidate
         if best is None or best.score < params.min_score:
             return None
-        x = float(np.clip(best.x + x_off, 0.0, params.frame_width))
-        y = float(np.clip(best.y + y_off, 0.0, params.frame_height))
+        # A ball cut by the frame edge may have its centre outside the frame: it is clipped
+        # onto the frame's outermost pixel (x_angle is defined on the frame, section 5.3).
+        x = float(np.clip(best.x + x_off, 0.0, params.frame_width - 1))
+        y = float(np.clip(best.y + y_off, 0.0, params.frame_height - 1))
         return Ball(x=x, y=y, radius=best.radius, close=bool(best.radius > params.close_radius_px),
                     score=float(best.score))
 
@@ -387,10 +390,19 @@ class BallDetector:
         rim = cv2.bitwise_and(rim, cv2.bitwise_not(seed))
         rim_pixels = cv2.countNonZero(rim)
         if rim_pixels and cv2.countNonZero(cv2.bitwise_and(grown, rim)) > 0.25 * rim_pixels:
-            return seed, x0, y0
-        if self._close is not None:
-            grown = cv2.morphologyEx(grown, cv2.MORPH_CLOSE, self._close)
-        return grown, x0, y0
+            return self._close_scaled(seed, w, h), x0, y0
+        return self._close_scaled(grown, w, h), x0, y0
+
+    def _close_scaled(self, blob: np.ndarray, w: int, h: int) -> np.ndarray:
+        """Closing with a kernel that grows with the blob (6 % of its side, at least
+        close_kernel): a large textured or dimpled ball gives a ragged mask that a fixed 5 px
+        closing leaves ragged, and a small ball must not be merged with its neighbours."""
+        side = max(self.params.close_kernel, 2 * int(round(0.06 * max(w, h))) + 1)
+        if side <= 1:
+            return blob
+        kernel = self._close if side == self.params.close_kernel else \
+            cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (side, side))
+        return cv2.morphologyEx(blob, cv2.MORPH_CLOSE, kernel)
 
     def _examine(self, hsv: np.ndarray, mask: np.ndarray, contour: np.ndarray,
                  box: tuple[int, int, int, int],
@@ -446,18 +458,25 @@ class BallDetector:
         size = max(blob.shape)
         if size < 2 * params.min_radius + 4:
             return []
-        blurred = cv2.GaussianBlur(blob, (params.blur_ksize, params.blur_ksize),
+        # Bounded work: a large crop is voted on at reduced resolution (the circle is large
+        # then, so the coarser accumulator costs little accuracy).
+        scale = min(1.0, HOUGH_MAX_SIDE / size)
+        small = blob if scale == 1.0 else cv2.resize(blob, None, fx=scale, fy=scale,
+                                                     interpolation=cv2.INTER_AREA)
+        blurred = cv2.GaussianBlur(small, (params.blur_ksize, params.blur_ksize),
                                    params.blur_sigma)
         circles = cv2.HoughCircles(blurred, cv2.HOUGH_GRADIENT, params.hough_dp,
-                                   params.hough_min_dist, param1=params.hough_param1,
+                                   params.hough_min_dist * scale, param1=params.hough_param1,
                                    param2=params.hough_param2,
-                                   minRadius=max(params.min_radius, 3),
-                                   maxRadius=min(params.max_radius, size // 2 + 2))
+                                   minRadius=max(int(params.min_radius * scale), 3),
+                                   maxRadius=min(int(params.max_radius * scale),
+                                                 max(small.shape) // 2 + 2))
         if circles is None:
             return []
+        circles = circles.reshape(-1, 3) / scale
         area = cv2.countNonZero(blob)
         found = [self._evaluate(blob, x0, y0, (x + x0, y + y0, r), borders, area, refine=False)
-                 for x, y, r in circles.reshape(-1, 3)[:3]]
+                 for x, y, r in circles[:3]]
         return [c for c in found if c is not None]
 
     def _evaluate(self, blob: np.ndarray, x0: int, y0: int,

@@ -36,10 +36,13 @@ def test_clip_calibration_writes_a_loadable_parameter_file(clip_run) -> None:
     assert done.returncode == 0, done.stderr
     document = yaml.safe_load(out.read_text())
     values = document['ball_detector']['ros__parameters']
-    params = DetectorParams.from_dict(values)  # the detector accepts every key
+    params = DetectorParams.from_dict({k: v for k, v in values.items()
+                                       if k in DetectorParams().to_dict()})
     # Same layout as the package's own file: every key of it but the node-only ones.
     shipped = yaml.safe_load((CONFIG / 'ball_detector.yaml').read_text())
-    assert set(shipped['ball_detector']['ros__parameters']) - set(values) == {'process_period'}
+    assert set(shipped['ball_detector']['ros__parameters']) - set(values) == {'process_period',
+                                                                             'track'}
+    assert set(values) <= set(shipped['ball_detector']['ros__parameters'])
     assert 15 <= params.h_min <= 24 <= params.h_max <= 32   # the yellow ball's hue, ~22
     assert (params.frame_width, params.frame_height) == (320, 180)  # 16:9 footage kept 16:9
     preview = cv2.imread(str(out.with_suffix('.png')))
@@ -86,7 +89,8 @@ def test_written_limits_detect_the_ball_in_the_calibration_frame(clip_run) -> No
     ok, frame = capture.read()
     capture.release()
     assert ok
-    ball = BallDetector(DetectorParams.from_dict(values)).detect(frame)
+    ball = BallDetector(DetectorParams.from_dict(
+        {k: v for k, v in values.items() if k in DetectorParams().to_dict()})).detect(frame)
     assert ball is not None
     scale = 320 / 426
     assert np.hypot(ball.x - 383 * scale, ball.y - 119 * scale) < 4
