@@ -33,8 +33,8 @@ Protocol (the same for every detector):
   repeats (the machine is shared: slower repeats measure other processes), then median / p90 /
   max over the frames (ms).
 
-Output: ``bench/results/detector_real.json``, ``bench/results/detector_real.md`` (the printed
-Markdown table) and contact sheets ``bench/results/detector_real_<misses|false>_<source>.png``.
+Output: ``bench/results/detector_real_<split>.json``, ``.md`` beside it (the printed Markdown
+tables) and contact sheets ``bench/results/detector_real_<misses|false>_<split>_<source>.png``.
 
 Usage: python bench/bench_detector_real.py [--stills DIR] [--split all|dev|held] [--repeats N]
 """
@@ -309,8 +309,11 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument('--repeats', type=int, default=3)
     parser.add_argument('--sheets', action='store_true', default=True)
     parser.add_argument('--no-sheets', dest='sheets', action='store_false')
-    parser.add_argument('--output', type=Path, default=RESULTS / 'detector_real.json')
+    parser.add_argument('--output', type=Path,
+                        help='JSON to write (default bench/results/detector_real_<split>.json)')
     args = parser.parse_args(argv)
+    if args.output is None:
+        args.output = RESULTS / f'detector_real_{args.split}.json'
     cv2.setNumThreads(1)
     photos = load_stills(args.stills)
     sources = sorted({p.source for p in photos})
@@ -346,10 +349,13 @@ def main(argv: list[str] | None = None) -> dict:
             entry['detectors'][name] = summarise(results)
             entry['per_image'][name] = results
             if args.sheets and name == 'ours':
-                contact_sheet(misses, RESULTS / f'detector_real_misses_{source}.png',
-                              f'{source}: misses of ours ({len(misses)}), boxes yellow')
-                contact_sheet(false, RESULTS / f'detector_real_false_{source}.png',
-                              f'{source}: false positives of ours ({len(false)})')
+                stem = f'{args.split}_{source}'
+                contact_sheet(misses, RESULTS / f'detector_real_misses_{stem}.png',
+                              f'{source} ({args.split}): misses of ours ({len(misses)}), '
+                              'labelled boxes yellow')
+                contact_sheet(false, RESULTS / f'detector_real_false_{stem}.png',
+                              f'{source} ({args.split}): false positives of ours '
+                              f'({len(false)})')
         entry['timing'] = time_detectors(subset, limits, args.repeats)
         report['sources'][source] = entry
     table = markdown(report)

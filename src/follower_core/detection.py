@@ -255,6 +255,7 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10) for gy in np.lin
 
 
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
+GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
 
 
@@ -371,27 +372,33 @@ class BallDetector:
         loose = _hsv_band(hsv[y0:y1, x0:x1], *self._grow_band)
         if self._open is not None:
             loose = cv2.morphologyEx(loose, cv2.MORPH_OPEN, self._open)
-        # Only the ball's own shade and highlight: growth stays inside the seed's enclosing
+        # Only the ball's own shade and highlight: each step grows inside the blob's enclosing
         # circle (slightly enlarged), so it cannot flood into a same-hue background.
-        (cx, cy), radius = cv2.minEnclosingCircle(contour)
-        limit = np.zeros_like(seed)
-        cv2.circle(limit, (int(round(cx - x0)), int(round(cy - y0))),
-                   int(np.ceil(1.1 * radius + 1.0)), 255, -1)
-        loose = (loose & limit) | seed
-        count, labels = cv2.connectedComponents(loose, connectivity=8)
-        keep = np.zeros(count, np.uint8)
-        keep[labels[seed > 0]] = 255
-        keep[0] = 0
-        grown = keep[labels]
-        # Grown up to the limiting circle on much of its rim: the wide band goes on beyond the
-        # ball (a background of similar colour), and the clipped growth would be a disc made
-        # by the limit itself. Keep the strict blob then.
-        rim = cv2.subtract(limit, cv2.erode(limit, _RIM_KERNEL))
-        rim = cv2.bitwise_and(rim, cv2.bitwise_not(seed))
-        rim_pixels = cv2.countNonZero(rim)
-        if rim_pixels and cv2.countNonZero(cv2.bitwise_and(grown, rim)) > 0.25 * rim_pixels:
-            return self._close_scaled(seed, w, h), x0, y0
-        return self._close_scaled(grown, w, h), x0, y0
+        blob = seed
+        for _ in range(GROW_STEPS):
+            points = cv2.findNonZero(blob)
+            (cx, cy), radius = cv2.minEnclosingCircle(points)
+            limit = np.zeros_like(seed)
+            cv2.circle(limit, (int(round(cx)), int(round(cy))), int(np.ceil(1.1 * radius + 1.0)),
+                       255, -1)
+            count, labels = cv2.connectedComponents((loose & limit) | blob, connectivity=8)
+            keep = np.zeros(count, np.uint8)
+            keep[labels[blob > 0]] = 255
+            keep[0] = 0
+            grown = keep[labels]
+            # Grown up to the limiting circle on much of its rim: the wide band goes on beyond
+            # the ball (a background of similar colour), and the clipped growth would be a disc
+            # made by the limit itself. Keep the blob as it was then.
+            rim = cv2.subtract(limit, cv2.erode(limit, _RIM_KERNEL))
+            rim = cv2.bitwise_and(rim, cv2.bitwise_not(blob))
+            rim_pixels = cv2.countNonZero(rim)
+            if rim_pixels and cv2.countNonZero(cv2.bitwise_and(grown, rim)) > 0.25 * rim_pixels:
+                break
+            added = cv2.countNonZero(grown) - cv2.countNonZero(blob)
+            blob = grown
+            if added <= 0.05 * cv2.countNonZero(blob):
+                break  # converged
+        return self._close_scaled(blob, w, h), x0, y0
 
     def _close_scaled(self, blob: np.ndarray, w: int, h: int) -> np.ndarray:
         """Closing with a kernel that grows with the blob (6 % of its side, at least
