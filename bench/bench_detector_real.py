@@ -47,7 +47,7 @@ import platform
 import sys
 import time
 from collections import defaultdict
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
@@ -60,7 +60,6 @@ sys.path.insert(0, str(ROOT / 'src'))
 from follower_core.color_calibration import Circle, calibrate  # noqa: E402
 from follower_core.detection import Ball, BallDetector, DetectorParams  # noqa: E402
 from follower_core.detection_baseline import BareFig2  # noqa: E402
-
 
 
 def _find_shared() -> Path:
@@ -153,10 +152,11 @@ def in_box(x: float, y: float, box: tuple[float, float, float, float]) -> bool:
 
 def evaluate(photo: Photo, ball: Ball | None, close_radius: float) -> dict:
     """One image's outcome: hit / miss / false positive, error and close-flag agreement."""
+    output = None if ball is None else [
+        round(ball.x, 2), round(ball.y, 2), round(ball.radius, 2), bool(ball.close),
+        round(float(ball.score), 3)]
     result = {'file': photo.file, 'tags': photo.tags, 'n_boxes': len(photo.boxes),
-              'output': None if ball is None else [round(ball.x, 2), round(ball.y, 2),
-                                                    round(ball.radius, 2), bool(ball.close),
-                                                    round(float(ball.score), 3)]}
+              'output': output}
     hit_box = None
     if ball is not None:
         hits = [b for b in photo.boxes if in_box(ball.x, ball.y, b)]
@@ -245,12 +245,12 @@ def contact_sheet(items: list[tuple[Photo, Ball | None]], path: Path, title: str
     tiles = []
     for photo, ball in items[:48]:
         tile = letterbox(photo.image)
+        off_x = (FRAME_W - photo.image.shape[1]) // 2
+        off_y = (FRAME_H - photo.image.shape[0]) // 2
         for x0, y0, x1, y1 in photo.boxes:
-            off_x, off_y = (FRAME_W - photo.image.shape[1]) // 2, (FRAME_H - photo.image.shape[0]) // 2
             cv2.rectangle(tile, (int(x0) + off_x, int(y0) + off_y),
                           (int(x1) + off_x, int(y1) + off_y), (0, 255, 255), 1)
         if ball is not None:
-            off_x, off_y = (FRAME_W - photo.image.shape[1]) // 2, (FRAME_H - photo.image.shape[0]) // 2
             cv2.circle(tile, (int(ball.x) + off_x, int(ball.y) + off_y), max(int(ball.radius), 2),
                        (0, 0, 255) if ball.close else (0, 255, 0), 1)
         cv2.putText(tile, photo.file[:34], (2, 236), cv2.FONT_HERSHEY_SIMPLEX, 0.33,

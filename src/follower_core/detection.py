@@ -250,8 +250,8 @@ class _Candidate:
 # Unit-circle samples for the outline evidence (48 directions) and a disc grid for the fill.
 _ANGLES = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
 _RING = np.column_stack([np.cos(_ANGLES), np.sin(_ANGLES)])
-_GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10) for gy in np.linspace(-0.9, 0.9, 10)
-                  if gx * gx + gy * gy <= 0.81])
+_GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10)
+                  for gy in np.linspace(-0.9, 0.9, 10) if gx * gx + gy * gy <= 0.81])
 
 
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
@@ -416,7 +416,6 @@ class BallDetector:
                  borders: tuple[bool, bool, bool, bool]) -> list[_Candidate]:
         """Circle candidates of one blob: its own circle, and Hough circles when it is not
         round (ball merged with clutter, half occluded)."""
-        params = self.params
         height, width = mask.shape
         x, y, w, h = box
         seed_crop = (mask[y:y + h, x:x + w] > 0).astype(np.uint8) * 255

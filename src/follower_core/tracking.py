@@ -6,8 +6,9 @@ a frame is the time step). While a ball is tracked, the detector first searches 
 interest around its last position (``roi_scale`` radii, at least ``roi_min`` px on each side);
 when that finds nothing, the whole frame is searched. A ball found while nothing is tracked
 is only reported once it has been seen ``confirm_frames`` frames in a row (default 1: at
-once) at consistent places (within ``gate_scale`` radii + 4 px of the previous sighting): same-colour clutter that
-flickers in and out of the mask (sunlit leaves, reflections) is not reported. After
+once) at consistent places (within ``gate_scale`` radii + 4 px of the previous sighting):
+same-colour clutter that flickers in and out of the mask (sunlit leaves, reflections) is not
+reported. After
 ``max_misses`` frames without a sighting the track is dropped; missed frames report None
 (no extrapolation: the robot must not chase a guess).
 """

@@ -40,8 +40,8 @@ def test_clip_calibration_writes_a_loadable_parameter_file(clip_run) -> None:
                                        if k in DetectorParams().to_dict()})
     # Same layout as the package's own file: every key of it but the node-only ones.
     shipped = yaml.safe_load((CONFIG / 'ball_detector.yaml').read_text())
-    assert set(shipped['ball_detector']['ros__parameters']) - set(values) == {'process_period',
-                                                                             'track'}
+    node_only = set(shipped['ball_detector']['ros__parameters']) - set(values)
+    assert node_only == {'process_period', 'track'}
     assert set(values) <= set(shipped['ball_detector']['ros__parameters'])
     assert 15 <= params.h_min <= 24 <= params.h_max <= 32   # the yellow ball's hue, ~22
     assert (params.frame_width, params.frame_height) == (320, 180)  # 16:9 footage kept 16:9
