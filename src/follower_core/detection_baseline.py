@@ -15,9 +15,9 @@ from follower_core.detection import Ball, DetectorParams
 
 class BareFig2:
     """Bare Fig. 2: HSV inRange -> open/close (5x5 ellipse) -> median 5 -> Gaussian 9/2 ->
-    HoughCircles -> the circle whose disc has the highest mask fraction. No other rejection, no fallback.
-    Hough settings are the repository's former defaults (dp 1, min_dist 20, param1 100,
-    param2 14, radius 5..130 px); the HSV limits come from the calibration rule."""
+    HoughCircles -> the circle whose disc has the highest mask fraction. No other rejection,
+    no fallback. Hough settings are the repository's former defaults (dp 1, min_dist 20,
+    param1 100, param2 14, radius 5..130 px); the HSV limits come from the caller."""
 
     def __init__(self, params: DetectorParams) -> None:
         self.params = params
