@@ -77,7 +77,7 @@ class DetectorParams:
     grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
     grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
     max_candidates: int = 4        # largest blobs examined per frame (bounds the work)
-    max_hough: int = 2             # blobs per frame that may get a HoughCircles pass
+    max_hough: int = 2             # blobs per frame that may be grown and get a Hough pass
     frame_width: int = 320         # px
     frame_height: int = 240        # px
 
@@ -187,8 +187,8 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                           low=0.0, high=1.0),
     'max_candidates': dict(description='largest mask blobs examined per frame (bounds the '
                            'work)', low=1, high=64),
-    'max_hough': dict(description='blobs per frame that may get a HoughCircles pass (bounds '
-                      'the work)', low=0, high=64),
+    'max_hough': dict(description='blobs per frame that are not clean discs and may be grown '
+                      'and get a HoughCircles pass (bounds the work)', low=0, high=64),
     'frame_width': dict(description='width frames are resized to (x_angle range)', unit='px',
                         low=16, high=4096),
     'frame_height': dict(description='height frames are resized to', unit='px', low=16,
@@ -256,6 +256,7 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10)
 
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
+MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
 
 
@@ -418,23 +419,30 @@ class BallDetector:
         round (ball merged with clutter, half occluded)."""
         height, width = mask.shape
         x, y, w, h = box
-        seed_crop = (mask[y:y + h, x:x + w] > 0).astype(np.uint8) * 255
-        strict = self._circles(seed_crop, x, y, borders, width, height)
+        # The strict blob as found: its contour is at hand, the mask crop is a view.
+        strict = self._circles(mask[y:y + h, x:x + w], x, y, borders, width, height,
+                               outline=contour)
         if strict and max(c.score for c in strict) >= 0.9:
             return strict  # already a clean disc: no need to grow or vote
+        if max(w, h) < MIN_GROW_SIDE or self._hough_budget <= 0:
+            return strict  # a speck, or the frame's budget is spent: judged as it is
+        self._hough_budget -= 1
         blob, x0, y0 = self._grow(hsv, mask, contour, box)
         return strict + self._circles(blob, x0, y0, borders, width, height, hough=True)
 
     def _circles(self, blob: np.ndarray, x0: int, y0: int, borders: tuple[bool, bool, bool, bool],
-                 width: int, height: int, hough: bool = False) -> list[_Candidate]:
+                 width: int, height: int, hough: bool = False,
+                 outline: np.ndarray | None = None) -> list[_Candidate]:
         """The blob's own circle (enclosing, or fitted when cut by the frame edge), and Hough
-        circles when that one fails and the per-frame Hough budget allows."""
+        circles when that one fails and the per-frame Hough budget allows. ``outline`` is the
+        blob's contour in frame coordinates when known."""
         params = self.params
-        found, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        if not found:
-            return []
-        outline = max(found, key=len)
-        points = outline.reshape(-1, 2).astype(np.float64) + (x0, y0)
+        if outline is None:
+            found, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+            if not found:
+                return []
+            outline = max(found, key=len) + np.array([x0, y0], np.int32)
+        points = outline.reshape(-1, 2).astype(np.float64)
         on_border = np.zeros(len(points), bool)
         for cut, column, value in ((borders[0], 0, 0), (borders[1], 1, 0),
                                    (borders[2], 0, width - 1), (borders[3], 1, height - 1)):
@@ -451,9 +459,7 @@ class BallDetector:
         area = cv2.countNonZero(blob)
         candidates = [self._evaluate(blob, x0, y0, c, borders, area) for c in circles]
         candidates = [c for c in candidates if c is not None]
-        if hough and (not candidates or max(c.score for c in candidates) < params.min_score) \
-                and self._hough_budget > 0:
-            self._hough_budget -= 1
+        if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
             candidates += self._hough(blob, x0, y0, borders)
         return candidates
 
