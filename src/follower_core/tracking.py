@@ -4,7 +4,8 @@ makes the common case cheap.
 ``BallTracker(detector, params).update(frame)`` is called once per frame, in order (no clock:
 a frame is the time step). While a ball is tracked, the detector first searches a region of
 interest around its last position (``roi_scale`` radii, at least ``roi_min`` px on each side);
-when that finds nothing, the whole frame is searched. A ball found while nothing is tracked
+when that finds nothing, or only a weak candidate (score below ``STRONG_SCORE``), the whole frame
+is searched and the better one is taken. A ball found while nothing is tracked
 is only reported once it has been seen ``confirm_frames`` frames in a row (default 1: at
 once) at consistent places (within ``gate_scale`` radii + 4 px of the previous sighting):
 same-colour clutter that flickers in and out of the mask (sunlit leaves, reflections) is not
@@ -21,6 +22,10 @@ import numpy as np
 
 from follower_core.detection import Ball, BallDetector
 from follower_core.parameters import Table, from_dataclass
+
+
+# A sighting in the region of interest with a score below this is checked against the whole frame.
+STRONG_SCORE = 0.6
 
 
 @dataclass(frozen=True)
@@ -90,9 +95,13 @@ class BallTracker:
         if self._last is not None:
             self.roi_searches += 1
             ball = self.detector.detect(frame_bgr, roi=self._roi(self._last))
-        if ball is None:
+        if ball is None or ball.score < STRONG_SCORE:
+            # Nothing near the track, or only weak evidence: the whole frame decides (a weak
+            # blob near the last position must not hold the track when the ball is elsewhere).
             self.full_searches += 1
-            ball = self.detector.detect(frame_bgr)
+            anywhere = self.detector.detect(frame_bgr)
+            if anywhere is not None and (ball is None or anywhere.score > ball.score):
+                ball = anywhere
         if ball is None:
             self._misses += 1
             if self._misses > self.params.max_misses or not self.tracking:
