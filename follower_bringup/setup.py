@@ -12,7 +12,8 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
-        ('share/' + PACKAGE + '/config', glob('config/*.yaml')),
+        ('share/' + PACKAGE + '/config', glob('config/*.yaml') + glob('config/*.json')),
+        ('share/' + PACKAGE + '/config/boards', glob('config/boards/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -25,6 +26,11 @@ setup(
             'sim = follower_bringup.sim:main',
             'robot = follower_bringup.robot:main',
             'launch_nodes = follower_bringup.launch_nodes:main',
+            'compose = follower_bringup.compose:main',
+            'record = follower_bringup.record:main',
+            'play = follower_bringup.play:main',
+            'foxglove_bridge = follower_bringup.foxglove_bridge:main',
+            'bag_snapshot = follower_bringup.bag_snapshot:main',
         ],
     },
 )
