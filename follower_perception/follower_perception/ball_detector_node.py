@@ -9,7 +9,8 @@ z = radius px, with the frame's header; only when a ball is seen) and, only whil
 subscribes, the annotated ``/ball/debug_image`` (Figs. 3-5).
 
 Parameters: the rows of ``follower_core.detection.DETECTOR_TABLE`` (every DetectorParams
-field), ``follower_core.tracking.TRACKER_TABLE`` and this node's ``NODE_TABLE``, declared with
+field), ``follower_core.tracking.TRACKER_TABLE`` and the node's own rows, merged in
+``follower_core.ball_detector_params.BALL_DETECTOR_TABLE`` and declared with
 ``follower_ros.params.declare_table``; every one but process_period is live, and a change is
 validated through DetectorParams / TrackerParams and refused with its reason when invalid.
 With ``track`` (default) the frames go through ``BallTracker`` (region of interest around the
@@ -30,9 +31,9 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 from std_msgs.msg import Bool
 
-from follower_core.detection import DETECTOR_TABLE, BallDetector, DetectorParams, annotate
-from follower_core.parameters import Param, Table, merge, table
-from follower_core.tracking import TRACKER_TABLE, BallTracker, TrackerParams
+from follower_core.ball_detector_params import BALL_DETECTOR_TABLE, DETECTOR_NAMES, TRACKER_NAMES
+from follower_core.detection import BallDetector, DetectorParams, annotate
+from follower_core.tracking import BallTracker, TrackerParams
 from follower_ros.params import declare_table
 from follower_core.imaging import array_to_image_fields, image_to_array
 
@@ -41,17 +42,6 @@ NODE_NAME = 'ball_detector'
 CAMERA_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=1,
                         reliability=qos_profile_sensor_data.reliability,
                         durability=qos_profile_sensor_data.durability)
-
-# The node's own rows; the detector's and the tracker's come from follower_core.
-NODE_TABLE: Table = table(
-    Param('process_period', 0.005, 's between checks for a new frame (steady clock); bounds '
-          'the added latency', unit='s', low=0.001, high=1.0, read_only=True),
-    Param('track', True, 'follow the ball over frames: search around its last position '
-          'first, then the whole frame (see confirm_frames)'),
-)
-BALL_DETECTOR_TABLE: Table = merge(DETECTOR_TABLE, TRACKER_TABLE, NODE_TABLE)
-DETECTOR_NAMES = frozenset(p.name for p in DETECTOR_TABLE)
-TRACKER_NAMES = frozenset(p.name for p in TRACKER_TABLE)
 
 
 class BallDetectorNode(Node):

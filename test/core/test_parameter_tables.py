@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from follower_core.ball_detector_params import BALL_DETECTOR_TABLE
 from follower_core.odometry import ODOMETRY_TABLE
 from follower_core.parameters import Table, defaults
 from follower_core.pi_controller import PI_TABLE
@@ -28,6 +29,7 @@ CASES: list[tuple[str, Table, str]] = [
     ('`odometry`', ODOMETRY_TABLE, 'follower_drivers/config/odometry.yaml'),
     ('`recorder`', RECORDER_TABLE, 'follower_planner/config/recorder.yaml'),
     ('`teleop_keyboard`', TELEOP_TABLE, 'follower_planner/config/teleop_keyboard.yaml'),
+    ('`ball_detector`', BALL_DETECTOR_TABLE, 'follower_perception/config/ball_detector.yaml'),
 ]
 ROW = re.compile(r'^\| `([a-z_0-9]+)` \| `(.*?)` \| .* \|$')
 
