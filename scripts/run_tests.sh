@@ -10,4 +10,10 @@ source scripts/env.sh
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 echo "run_tests: ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
-exec python -m pytest "$@"
+# Two workers by default (the machines have two cores); FOLLOWER_TEST_WORKERS=0 runs in one
+# process. Each worker takes its own band of ROS domains (test/integration/conftest.py).
+workers="${FOLLOWER_TEST_WORKERS:-2}"
+if [ "$workers" = "0" ]; then
+  exec python -m pytest "$@"
+fi
+exec python -m pytest -n "$workers" "$@"

@@ -40,10 +40,16 @@ _test_counter = itertools.count()
 # Domains 1..230 are valid for Fast DDS. The base comes from the test command (one per run) or,
 # when pytest is started by hand, from the process id, so concurrent runs rarely collide.
 _BASE_DOMAIN = int(os.environ.get('ROS_DOMAIN_ID', str(os.getpid() % 200)))
+# Parallel test workers (pytest-xdist: gw0, gw1, ...) each get a disjoint band of domains, so
+# two tests running at the same time never share one.
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0').lstrip('gw') or 0)
+_WORKERS = max(1, int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')))
+_BAND = 230 // _WORKERS
 
 
 def _next_domain() -> int:
-    return 1 + (_BASE_DOMAIN + 13 * next(_test_counter)) % 230
+    """A domain id (1..230) of this test's own: this worker's band, in turn."""
+    return 1 + _WORKER * _BAND + (_BASE_DOMAIN + 13 * next(_test_counter)) % _BAND
 
 
 def executable_path(package: str, executable: str) -> Path:
