@@ -19,7 +19,6 @@ import abc
 import os
 import re
 import threading
-from dataclasses import dataclass
 from typing import Any
 
 import cv2
@@ -29,10 +28,11 @@ import numpy as np
 from follower_core.hardware_params import MOTOR_BACKENDS, SONAR_BACKENDS  # noqa: F401
 
 # The detector's working resolution (paper section 5.3: 320 px wide, 240 px high).
-FRAME_WIDTH = 320
-FRAME_HEIGHT = 240
-RESIZE_MODES = ('crop', 'stretch')
-CAMERA_BACKENDS = ('video', 'v4l2', 'sim')
+# The camera's facts (frame size, backends, modes, V4L2 controls) live in the core's table
+# module; re-exported here for the backends' callers.
+from follower_core.camera_params import (CAMERA_BACKENDS, FRAME_HEIGHT,  # noqa: E402,F401
+                                         FRAME_WIDTH, PIXEL_FORMATS, RESIZE_MODES,
+                                         CameraControls)
 
 
 class BackendUnavailable(RuntimeError):
@@ -174,38 +174,9 @@ class V4l2Camera(_CaptureCamera):
         return self.control_report
 
 
-PIXEL_FORMATS = ('auto', 'MJPG', 'YUYV', 'device')
 # OpenCV's V4L2 backend passes CAP_PROP_AUTO_EXPOSURE through as V4L2_CID_EXPOSURE_AUTO:
 # 1 = manual exposure, 3 = aperture priority (automatic).
 V4L2_EXPOSURE_MANUAL, V4L2_EXPOSURE_AUTO = 1.0, 3.0
-
-
-@dataclass(frozen=True)
-class CameraControls:
-    """Exposure, white balance and pixel format a V4L2 camera is asked for.
-
-    Automatic exposure and white balance shift the ball's colour out of the calibrated HSV band
-    as the scene changes, so both are fixed by default. ``exposure`` and ``wb_temperature`` of
-    -1 mean "keep the value the device has when the automatic mode is switched off" (it is read
-    back and written again, so the setting is locked). ``pixel_format`` 'auto' asks for MJPG,
-    then YUYV, and keeps the device's format when neither is accepted; 'device' asks nothing.
-    """
-
-    pixel_format: str = 'auto'
-    auto_exposure: bool = False
-    exposure: float = -1.0          # device units (uvcvideo: 100 us), -1 = lock the current
-    auto_white_balance: bool = False
-    wb_temperature: int = -1        # K, -1 = lock the current
-
-    def __post_init__(self) -> None:
-        if self.pixel_format not in PIXEL_FORMATS:
-            raise ValueError(f'pixel_format {self.pixel_format!r} is not one of {PIXEL_FORMATS}')
-        if not (self.exposure == -1.0 or 0.0 < self.exposure <= 1e6):
-            raise ValueError(f'exposure must be -1 (lock current) or in (0, 1e6], got '
-                             f'{self.exposure}')
-        if not (self.wb_temperature == -1 or 1000 <= self.wb_temperature <= 15000):
-            raise ValueError(f'wb_temperature must be -1 (lock current) or 1000..15000 K, got '
-                             f'{self.wb_temperature}')
 
 
 def _fourcc_text(value: float) -> str:

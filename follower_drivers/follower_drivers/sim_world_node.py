@@ -14,24 +14,20 @@ as JSON, and (``exit_at_end``) ends the process with status 0.
 from __future__ import annotations
 
 import json
-import signal
 import sys
 import threading
 import time
-import traceback
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import cv2
-import rclpy
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMessage
 from sensor_msgs.msg import Image
@@ -50,7 +46,7 @@ from follower_drivers.motor_driver_node import MotorDriverNode
 from follower_drivers.ultrasonic_node import UltrasonicNode
 from follower_ros.geometry import yaw_to_quaternion
 from follower_ros.params import declare_table
-from follower_ros.runner import SPIN_PERIOD, STARTUP_ERRORS
+from follower_ros.runner import run_nodes
 
 # /clock: reliable and transient-local with depth 1, so a late joiner gets the current time at
 # once. rclpy's TimeSource subscribes best-effort/volatile depth 1, which matches this offer.
@@ -297,58 +293,30 @@ def make_mock_drivers(world_node: SimWorldNode, **node_kwargs) -> list[Node]:
     ]
 
 
-def _raise_interrupt(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
-
-
 def run(args: list[str] | None = None) -> int:
-    """The world and the mock drivers on one executor; the exit status.
+    """The world and the mock drivers on one executor (follower_ros.runner); the exit status.
 
-    The follower_ros.runner conventions (no rclpy signal handlers, SIGINT and SIGTERM as
-    KeyboardInterrupt -> 0, start-up errors one line -> 1, a callback bug -> 1 after the motors
-    stopped), plus the end of the run: the loop stops when the world node says ``ended``.
-    spin_once in a loop, never spin_until_future_complete, which adds a done-callback to its
-    future on every internal spin and grows without bound over a long run.
+    The runner's conventions (SIGINT/SIGTERM -> 0, start-up errors one line -> 1, a callback
+    bug -> 1 after the motors stopped), plus the end of the run: the loop stops when the world
+    node says ``ended``. The runner spins with spin_once, never spin_until_future_complete,
+    which adds a done-callback to its future on every internal spin and grows without bound.
     """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, _raise_interrupt)
-                for sig in (signal.SIGINT, signal.SIGTERM)}
-    logger = rclpy.logging.get_logger('sim_world')
-    nodes: list[Node] = []
-    executor = SingleThreadedExecutor()
-    status = 0
-    started = False
-    try:
-        world_node = SimWorldNode()
-        nodes.append(world_node)
-        nodes.extend(make_mock_drivers(world_node))
-        for node in nodes:
-            executor.add_node(node)
-        started = True
-        while rclpy.ok() and not world_node.ended:
-            executor.spin_once(timeout_sec=SPIN_PERIOD)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except STARTUP_ERRORS as exc:
-        logger.fatal(f'sim_world {"stopped" if started else "cannot start"}: {exc}')
-        status = 1
-    except Exception as exc:  # noqa: BLE001 - a bug: log it, stop the motors, exit 1
-        logger.fatal(f'sim_world failed: {exc!r}\n{traceback.format_exc()}')
-        status = 1
-    finally:
-        for sig in previous:                 # a second Ctrl-C must not cut the stop short
-            signal.signal(sig, signal.SIG_IGN)
-        for node in reversed(nodes):         # motor_driver first: it stops the wheels
-            try:
-                executor.remove_node(node)
-                node.destroy_node()
-            except Exception as exc:  # noqa: BLE001 - keep destroying the others
-                logger.error(f'destroying {node.get_name()}: {exc}')
-        executor.shutdown(timeout_sec=1.0)
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return status
+    built: dict[str, Any] = {}
+
+    def world() -> Node:
+        built['world'] = SimWorldNode()
+        return built['world']
+
+    def mock(index: int) -> Callable[[], Node]:
+        def make() -> Node:
+            if 'mocks' not in built:
+                built['mocks'] = make_mock_drivers(built['world'])
+            return built['mocks'][index]
+        return make
+
+    return run_nodes([world, mock(0), mock(1), mock(2)], args=args, name='sim_world',
+                     name_by_factory=False,
+                     until=lambda: 'world' in built and built['world'].ended)
 
 
 def main(args: list[str] | None = None) -> None:

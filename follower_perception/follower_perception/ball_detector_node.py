@@ -1,6 +1,6 @@
 """``ball_detector`` node: the paper's Fig. 2 detector on the camera stream (section 3.2).
 
-Subscribes ``/camera/image_raw`` (sensor-data QoS, depth 1) and always works on the newest frame:
+Subscribes ``camera/image_raw`` (sensor-data QoS, depth 1) and always works on the newest frame:
 the subscription callback only keeps the latest message, a steady-clock timer processes it, so
 a slow detection never builds a backlog (overwritten frames are counted and logged at debug
 level). Per processed frame it publishes ``/ball/close`` (std_msgs/Bool, false with no ball),
@@ -18,30 +18,25 @@ last ball first, the whole frame when it is not there).
 """
 from __future__ import annotations
 
-import sys
 from typing import Any, Mapping
 
-import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Image
 from std_msgs.msg import Bool
 
 from follower_core.ball_detector_params import BALL_DETECTOR_TABLE, DETECTOR_NAMES, TRACKER_NAMES
 from follower_core.detection import BallDetector, DetectorParams, annotate
 from follower_core.tracking import BallTracker, TrackerParams
-from follower_ros.params import declare_table
 from follower_core.imaging import array_to_image_fields, image_to_array
+from follower_ros.params import declare_table
+from follower_ros.qos import COMMAND_QOS, LATEST_FRAME_QOS
+from follower_ros.runner import main_for
 
 NODE_NAME = 'ball_detector'
 # Sensor-data QoS (best effort, volatile) holding one frame: only the newest one matters.
-CAMERA_QOS = QoSProfile(history=qos_profile_sensor_data.history, depth=1,
-                        reliability=qos_profile_sensor_data.reliability,
-                        durability=qos_profile_sensor_data.durability)
+CAMERA_QOS = LATEST_FRAME_QOS
 
 
 class BallDetectorNode(Node):
@@ -60,11 +55,11 @@ class BallDetectorNode(Node):
         self.frames_received = 0
         self.frames_processed = 0
         self.frames_dropped = 0
-        self.create_subscription(Image, '/camera/image_raw', self._on_image, CAMERA_QOS)
+        self.create_subscription(Image, 'camera/image_raw', self._on_image, CAMERA_QOS)
         # Reliable publishers match both reliable and best-effort subscribers.
-        self.detection_pub = self.create_publisher(PointStamped, '/ball/detection', 10)
-        self.close_pub = self.create_publisher(Bool, '/ball/close', 10)
-        self.debug_pub = self.create_publisher(Image, '/ball/debug_image', 1)
+        self.detection_pub = self.create_publisher(PointStamped, 'ball/detection', COMMAND_QOS)
+        self.close_pub = self.create_publisher(Bool, 'ball/close', COMMAND_QOS)
+        self.debug_pub = self.create_publisher(Image, 'ball/debug_image', 1)
         # Steady clock: with use_sim_time a paused /clock must not stall the processing.
         self.create_timer(process_period, self._process_latest,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -134,25 +129,7 @@ class BallDetectorNode(Node):
             self.debug_pub.publish(debug)
 
 
-def main(args: list[str] | None = None) -> None:
-    """Jazzy main(): init, spin, and on any exit destroy the node and shut down."""
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = BallDetectorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ParameterException, ValueError) as exc:
-        rclpy.logging.get_logger(NODE_NAME).fatal(f'{NODE_NAME} cannot start: {exc}')
-        status = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    if status:
-        sys.exit(status)
+main = main_for(BallDetectorNode, NODE_NAME)
 
 
 if __name__ == '__main__':

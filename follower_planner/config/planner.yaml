@@ -11,8 +11,6 @@ planner:
     frame_width: 320.0              # px, 16..4096
     safety_enabled: true
     rest_when_close: true
-    max_linear_speed: 1.0           # m/s, 0.01..100
-    max_angular_speed: 4.0          # rad/s, 0.01..100
     max_reverse_speed: 0.1          # m/s, 0..10
     max_linear_accel: 1.0           # m/s^2, 0.01..100
     max_angular_accel: 8.0          # rad/s^2, 0.01..1000
@@ -30,5 +28,5 @@ planner:
     search_enabled: true
     keep_time: 2.0                  # s, 0..60
     turn_speed: 1.0                 # rad/s, 0..10
-    max_turn: 6.283185              # rad, 0..6.2832
+    max_turn: 6.283185307179586              # rad, 0..6.2832
     max_blind_distance: 1.0         # m, 0..10

@@ -11,7 +11,16 @@ from pathlib import Path
 import pytest
 import yaml
 
+import subprocess
+import sys
+
 from follower_core.ball_detector_params import BALL_DETECTOR_TABLE
+from follower_core.camera_params import CAMERA_TABLE
+from follower_core.hardware_params import (MOTOR_HARDWARE_TABLE, MOTOR_TABLE,
+                                           ULTRASONIC_HARDWARE_TABLE, ULTRASONIC_TABLE)
+from follower_core.parameters import merge
+from follower_core.planner_config import PLANNER_TABLE
+from follower_core.sim.node_parameters import SIM_WORLD_TABLE
 from follower_core.odometry import ODOMETRY_TABLE
 from follower_core.parameters import Table, defaults
 from follower_core.pi_controller import PI_TABLE
@@ -30,6 +39,13 @@ CASES: list[tuple[str, Table, str]] = [
     ('`recorder`', RECORDER_TABLE, 'follower_planner/config/recorder.yaml'),
     ('`teleop_keyboard`', TELEOP_TABLE, 'follower_planner/config/teleop_keyboard.yaml'),
     ('`ball_detector`', BALL_DETECTOR_TABLE, 'follower_perception/config/ball_detector.yaml'),
+    ('`planner`', PLANNER_TABLE, 'follower_planner/config/planner.yaml'),
+    ('`camera`', CAMERA_TABLE, 'follower_drivers/config/camera.yaml'),
+    ('`ultrasonic`', merge(ULTRASONIC_TABLE, ULTRASONIC_HARDWARE_TABLE),
+     'follower_drivers/config/ultrasonic.yaml'),
+    ('`motor_driver`', merge(MOTOR_TABLE, MOTOR_HARDWARE_TABLE),
+     'follower_drivers/config/motor_driver.yaml'),
+    ('`sim_world`', SIM_WORLD_TABLE, 'follower_drivers/config/sim_world.yaml'),
 ]
 ROW = re.compile(r'^\| `([a-z_0-9]+)` \| `(.*?)` \| .* \|$')
 
@@ -68,10 +84,20 @@ def _same(value: object, default: object) -> bool:
     return type(value) is type(default) and value == default
 
 
+ROBOT_NAMES = {param.name for param in ROBOT_TABLE}
+
+
+def _own(heading: str, source: Table) -> dict:
+    """The node's own rows (robot description rows come from robot.yaml, listed once)."""
+    if heading.startswith('every node'):
+        return defaults(source)
+    return {name: value for name, value in defaults(source).items() if name not in ROBOT_NAMES}
+
+
 @pytest.mark.parametrize('heading, source, config', CASES, ids=[c[2] for c in CASES])
 def test_config_file_equals_the_table(heading: str, source: Table, config: str) -> None:
     parameters = _yaml_parameters(config)
-    expected = defaults(source)
+    expected = _own(heading, source)
     assert sorted(parameters) == sorted(expected), f'{config} names differ from the table'
     wrong = {name: (parameters[name], default) for name, default in expected.items()
              if not _same(parameters[name], default)}
@@ -81,11 +107,19 @@ def test_config_file_equals_the_table(heading: str, source: Table, config: str) 
 @pytest.mark.parametrize('heading, source, config', CASES, ids=[c[0] for c in CASES])
 def test_readme_table_equals_the_table(heading: str, source: Table, config: str) -> None:
     rows = _readme_rows(heading)
-    expected = defaults(source)
+    expected = _own(heading, source)
     assert list(rows) == list(expected), f'README {heading}: names or order differ'
     wrong = {name: (rows[name], default) for name, default in expected.items()
              if rows[name] != default}
     assert not wrong, f'README {heading}: (README, table) defaults differ: {wrong}'
+
+
+def test_readme_parameter_section_is_what_the_generator_writes() -> None:
+    """Descriptions, units, ranges and mutability too: `python tools/param_tables.py --write`."""
+    generated = subprocess.run([sys.executable, str(ROOT / 'tools' / 'param_tables.py')],
+                               check=True, capture_output=True, text=True).stdout.strip()
+    assert generated in README, ('README parameter tables differ from follower_core\'s: run '
+                                 '`python tools/param_tables.py --write`')
 
 
 def test_a_changed_default_is_caught() -> None:

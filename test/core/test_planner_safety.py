@@ -5,7 +5,6 @@ import math
 from pathlib import Path
 
 import pytest
-import yaml
 
 from follower_core.closed_loop import evaluate, run_episode
 from follower_core.detection import DetectorParams
@@ -20,8 +19,6 @@ from follower_core.search import BallSearch, SearchParams
 from follower_core.sim import parse_scenario
 from follower_core.sim.robot_model import RobotModelConfig
 
-ROOT = Path(__file__).resolve().parents[2]
-PLANNER_YAML = ROOT / 'follower_planner' / 'config' / 'planner.yaml'
 
 
 def view(left=4.0, right=4.0, too_close=(False, False), missed=(0.0, 0.0), close=False):
@@ -212,15 +209,6 @@ def test_guarded_loop_without_a_ball_travels_at_most_one_metre():
 
 
 # -- parameter table ------------------------------------------------------------------------
-def test_planner_yaml_holds_the_table_defaults():
-    data = yaml.safe_load(PLANNER_YAML.read_text(encoding='utf-8'))['planner']['ros__parameters']
-    table_defaults = defaults(PLANNER_TABLE)
-    assert set(data) == set(table_defaults)
-    for name, value in table_defaults.items():
-        assert data[name] == pytest.approx(value, rel=1e-6) if isinstance(value, float) \
-            else data[name] == value, name
-
-
 def test_table_defaults_come_from_the_code_that_uses_them():
     values = defaults(PLANNER_TABLE)
     assert loop_settings(values) == dataclasses.replace(GUARDED)

@@ -54,11 +54,13 @@ def stop_requested() -> bool:
 
 
 def run_nodes(factories: Sequence[NodeFactory], args: list[str] | None = None,
-              name: str = 'follower', name_by_factory: bool = True) -> int:
+              name: str = 'follower', name_by_factory: bool = True,
+              until: Callable[[], bool] | None = None) -> int:
     """Build the nodes in order, spin them on one executor, destroy them in reverse order.
 
     A start-up failure is named by the failing factory's ``__name__`` (``name_by_factory``)
-    or by ``name``.
+    or by ``name``. ``until`` ends the run (status 0) when it returns True (a simulation that
+    reached its duration); it is checked between callbacks.
 
     Returns the exit status: 0 after a requested stop (SIGINT, SIGTERM, context shutdown),
     1 after a start-up failure or an exception in a callback.
@@ -77,7 +79,7 @@ def run_nodes(factories: Sequence[NodeFactory], args: list[str] | None = None,
             executor.add_node(nodes[-1])
             if _stop_requested:
                 break
-        while rclpy.ok() and not _stop_requested:
+        while rclpy.ok() and not _stop_requested and not (until is not None and until()):
             executor.spin_once(timeout_sec=SPIN_PERIOD)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
