@@ -16,4 +16,4 @@ workers="${FOLLOWER_TEST_WORKERS:-2}"
 if [ "$workers" = "0" ]; then
   exec python -m pytest "$@"
 fi
-exec python -m pytest -n "$workers" "$@"
+exec python -m pytest -n "$workers" --dist loadgroup "$@"

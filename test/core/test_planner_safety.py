@@ -2,7 +2,6 @@
 (follower_core.planner_inputs, .safety, .search, .planning, .planner_config), ROS-free."""
 import dataclasses
 import math
-from pathlib import Path
 
 import pytest
 
@@ -18,7 +17,6 @@ from follower_core.safety import SafetyLayer, SafetyParams, SonarView
 from follower_core.search import BallSearch, SearchParams
 from follower_core.sim import parse_scenario
 from follower_core.sim.robot_model import RobotModelConfig
-
 
 
 def view(left=4.0, right=4.0, too_close=(False, False), missed=(0.0, 0.0), close=False):

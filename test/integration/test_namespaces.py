@@ -109,7 +109,9 @@ def test_two_robots_in_two_namespaces_do_not_hear_each_other(ros: RosHarness) ->
     # Robot 1 drove straight ahead and did not turn; robot 2 turned and did not drive.
     assert abs(_yaw(one)) < 0.05 and abs(one.pose.pose.position.y) < 0.01
     assert math.hypot(two.pose.pose.position.x, two.pose.pose.position.y) < 0.01
-    assert one.twist.twist.linear.x > 0.1 and two.twist.twist.angular.z < -0.5
+    # The last twist of each (one encoder interval, quantised by the ticks): the sign and a
+    # clear margin, not the commanded value.
+    assert one.twist.twist.linear.x > 0.05 and two.twist.twist.angular.z < -0.1
     for message in motors['/robot1'].commands[-10:]:
         left, right = message.velocity
         assert left > 0.0 and right > 0.0

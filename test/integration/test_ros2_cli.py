@@ -421,7 +421,8 @@ def test_hz_prints_the_real_clis_lines(graph: RosHarness) -> None:
 
 
 def test_topic_info_verbose_is_the_real_clis(graph: RosHarness) -> None:
-    result = ros2(graph, 'topic', 'info', '-v', '/camera/image_raw')
+    # --spin-time: a new process needs a moment to discover every endpoint of the graph.
+    result = ros2(graph, 'topic', 'info', '-v', '--spin-time', '3', '/camera/image_raw')
     assert result.returncode == 0, result
     assert normalise(result.stdout) == normalise(reference('info_cam.txt')), result
 
