@@ -51,6 +51,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if item.module is not None and item.module.__name__ in WHOLE_GRAPH_MODULES:
             item.add_marker(pytest.mark.xdist_group('whole_graph'))
 
+
 _test_counter = itertools.count()
 # Domains 1..230 are valid for Fast DDS. The base comes from the test command (one per run) or,
 # when pytest is started by hand, from the process id, so concurrent runs rarely collide.
