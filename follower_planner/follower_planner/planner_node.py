@@ -28,8 +28,9 @@ from follower_core.planner_config import (PLANNER_TABLE, WATCHDOG_PERIOD,
 from follower_core.planner_model import FEATURE_NAMES, KIND_MLP, ModelFormatError
 from follower_core.planners import MLPPlanner, load_planner
 from follower_core.planning import Decision, PlanningLoop
+from follower_ros.inputs import subscribe_planner_inputs
 from follower_ros.params import declare_table
-from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
+from follower_ros.qos import COMMAND_QOS
 from follower_ros.runner import StartupError, main_for
 from follower_ros.shutdown import publish_final
 
@@ -94,13 +95,7 @@ class PlannerNode(Node):
                                  reset=self.planner.reset)
         self._logged: tuple[str | None, str, str] = (None, '', 'track')
         self.publisher = self.create_publisher(Twist, 'cmd_vel', COMMAND_QOS)
-        self.create_subscription(Range, 'range/left', lambda m: self.on_range('left', m),
-                                 SENSOR_QOS)
-        self.create_subscription(Range, 'range/right', lambda m: self.on_range('right', m),
-                                 SENSOR_QOS)
-        # Best effort subscriptions match both reliable and best-effort detector publishers.
-        self.create_subscription(PointStamped, 'ball/detection', self.on_detection, SENSOR_QOS)
-        self.create_subscription(Bool, 'ball/close', self.on_close, SENSOR_QOS)
+        subscribe_planner_inputs(self, self.on_range, self.on_detection, self.on_close)
         self.timer = self.create_timer(values['time_step'], self.step)
         self.watchdog = self.create_timer(WATCHDOG_PERIOD, self.check)
         self._started = True

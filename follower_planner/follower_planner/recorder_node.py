@@ -28,8 +28,9 @@ from follower_core.parameters import merge
 from follower_core.planner_inputs import PlannerInputs, StaleInputs
 from follower_core.recording import RECORDER_TABLE, DemonstrationWriter
 from follower_core.robot import ROBOT_TABLE
+from follower_ros.inputs import subscribe_planner_inputs
 from follower_ros.params import declare_table
-from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
+from follower_ros.qos import COMMAND_QOS
 from follower_ros.runner import main_for
 
 # The robot description goes into the sidecar once, at start: read-only here.
@@ -53,13 +54,7 @@ class Recorder(Node):
             'source': p['source'], 'time_step': self.time_step,
             'robot': {param.name: p[param.name] for param in ROBOT_ROWS},
             'recorded_by': 'follower_planner recorder'})
-        self.create_subscription(Range, 'range/left', lambda m: self.on_range('left', m),
-                                 SENSOR_QOS)
-        self.create_subscription(Range, 'range/right', lambda m: self.on_range('right', m),
-                                 SENSOR_QOS)
-        # Derived topics: best effort matches the detector's reliable and any other publisher.
-        self.create_subscription(PointStamped, 'ball/detection', self.on_detection, SENSOR_QOS)
-        self.create_subscription(Bool, 'ball/close', self.on_close, SENSOR_QOS)
+        subscribe_planner_inputs(self, self.on_range, self.on_detection, self.on_close)
         self.create_subscription(Twist, 'cmd_vel', self.on_cmd_vel, COMMAND_QOS)
         self.create_timer(self.time_step, self.sample)
         self.get_logger().info(f'recording to {path} every {self.time_step} s')
