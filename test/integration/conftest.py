@@ -48,7 +48,7 @@ WHOLE_GRAPH_MODULES = frozenset({
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """Put the whole-graph tests in one xdist group (see WHOLE_GRAPH_MODULES)."""
     for item in items:
-        if item.module is not None and item.module.__name__ in WHOLE_GRAPH_MODULES:
+        if item.path.stem in WHOLE_GRAPH_MODULES:
             item.add_marker(pytest.mark.xdist_group('whole_graph'))
 
 

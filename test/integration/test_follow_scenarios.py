@@ -28,7 +28,7 @@ def test_robot_follows_the_ball_and_rests_at_it_without_touching_anything(
     close_flags = ros.subscribe('/ball/close', Bool)
     truth = ros.subscribe('/sim/ground_truth/odom', Odometry)
     run = ros.start('follower_bringup', 'sim',
-                    args=('--scenario', scenario, '--real-time-factor', '1.5',
+                    args=('--scenario', scenario, '--real-time-factor', '1.0',
                           '--output', str(output), '--no-video'))
     ros.spin_until(lambda: run.returncode is not None, 240.0)
     assert run.returncode == 0, run.output()[-6000:]

@@ -109,9 +109,12 @@ def test_two_robots_in_two_namespaces_do_not_hear_each_other(ros: RosHarness) ->
     # Robot 1 drove straight ahead and did not turn; robot 2 turned and did not drive.
     assert abs(_yaw(one)) < 0.05 and abs(one.pose.pose.position.y) < 0.01
     assert math.hypot(two.pose.pose.position.x, two.pose.pose.position.y) < 0.01
-    # The last twist of each (one encoder interval, quantised by the ticks): the sign and a
-    # clear margin, not the commanded value.
-    assert one.twist.twist.linear.x > 0.05 and two.twist.twist.angular.z < -0.1
+    # The measured twists (each over one encoder interval, quantised by the ticks, so single
+    # ones can read zero): their mean over the last 20 messages, with the commanded sign.
+    v_one = sum(m.twist.twist.linear.x for m in odom['/robot1'][-20:]) / 20
+    omega_two = sum(m.twist.twist.angular.z for m in odom['/robot2'][-20:]) / 20
+    assert len(odom['/robot1']) >= 20 and len(odom['/robot2']) >= 20
+    assert v_one > 0.05 and omega_two < -0.1, (v_one, omega_two)
     for message in motors['/robot1'].commands[-10:]:
         left, right = message.velocity
         assert left > 0.0 and right > 0.0
