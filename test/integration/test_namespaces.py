@@ -126,6 +126,9 @@ def test_two_robots_in_two_namespaces_do_not_hear_each_other(ros: RosHarness) ->
     topics = {name for name, _ in ros.node.get_topic_names_and_types()}
     for ns in ROBOTS:
         for _, executable, _ in NODES:
+            # A node's name can reach this probe's graph cache after its topics: wait for it.
+            assert ros.spin_until(lambda: (executable, ns) in set(
+                ros.node.get_node_names_and_namespaces()), 15.0), f'{ns}/{executable} unknown'
             node_topics = [name for name, _ in
                            ros.node.get_publisher_names_and_types_by_node(executable, ns)
                            + ros.node.get_subscriber_names_and_types_by_node(executable, ns)]

@@ -115,6 +115,21 @@ class CliNode:
                 return result
             self.executor.spin_once(timeout_sec=0.05)
 
+    def settle_endpoints(self, topic: str, timeout: float) -> None:
+        """Spin until the topic's publisher and subscription counts have been unchanged for
+        SETTLE_TIME (or timeout s pass): a node's endpoints are discovered after its name."""
+        start = time.monotonic()
+        state = {'counts': None, 'since': start}
+
+        def stable() -> bool:
+            now = time.monotonic()
+            counts = (self.node.count_publishers(topic), self.node.count_subscribers(topic))
+            if counts != state['counts']:
+                state['counts'], state['since'] = counts, now
+            return now - state['since'] >= SETTLE_TIME
+
+        self.spin_until(stable, max(0.0, timeout - (time.monotonic() - start)))
+
     def settle(self, timeout: float) -> None:
         """Spin until the graph seen from here stops changing (or timeout s pass).
 

@@ -152,6 +152,7 @@ def cmd_info(args: argparse.Namespace) -> int:
         if not types:
             raise CliError(f"Unknown topic '{topic}'")
         cli.settle(min(args.spin_time, 2.0))  # the other endpoints of the topic
+        cli.settle_endpoints(topic, min(args.spin_time, 3.0))
         types = cli.topic_types(topic) or types
         publishers = cli.node.get_publishers_info_by_topic(topic)
         subscriptions = [s for s in cli.node.get_subscriptions_info_by_topic(topic)
