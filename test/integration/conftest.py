@@ -31,7 +31,6 @@ from rclpy.qos import QoSProfile
 ROOT = Path(__file__).resolve().parents[2]
 INSTALL = ROOT / 'install'
 ROBOT_YAML = ROOT / 'follower_bringup' / 'config' / 'robot.yaml'
-# shared/ lies beside the repository (the paper, real footage), in a checkout and in CI alike.
 REAL_VIDEO = ROOT / 'test' / 'data' / 'real_video' / 'yellow_ball_rolling.mp4'  # committed copy
 
 pytestmark = pytest.mark.ros
