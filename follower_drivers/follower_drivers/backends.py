@@ -27,7 +27,6 @@ import numpy as np
 # Sonar and motor backends: gpio and fake live in follower_drivers.hw (device I/O), sim here.
 from follower_core.hardware_params import MOTOR_BACKENDS, SONAR_BACKENDS  # noqa: F401
 
-# The detector's working resolution (paper section 5.3: 320 px wide, 240 px high).
 # The camera's facts (frame size, backends, modes, V4L2 controls) live in the core's table
 # module; re-exported here for the backends' callers.
 from follower_core.camera_params import (CAMERA_BACKENDS, FRAME_HEIGHT,  # noqa: E402,F401
