@@ -68,6 +68,7 @@ class PlanningLoop:
         """Dead-reckon the echo memory over the command in force up to ``now``."""
         if self._last_event is not None and now > self._last_event:
             self.safety.memory.advance(self.command, now - self._last_event)
+            self.search.advance(self.command, now - self._last_event)   # what was published
         if self._last_event is None or now > self._last_event:
             self._last_event = now
         self.safety.memory.forget(now, self.safety.params.memory_time)
@@ -79,7 +80,7 @@ class PlanningLoop:
         if not self.inputs.update_range(side, range_m, stamp, min_range, max_range):
             return False
         self._advance(stamp)
-        if math.isfinite(range_m) and (min_range is None or range_m >= min_range):
+        if min_range is None or not range_m < min_range:
             self.safety.memory.add(side, float(range_m), stamp,
                                    self.safety.params.memory_range)
         return True

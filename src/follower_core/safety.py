@@ -21,7 +21,11 @@ Applied to every command after the network (and after the lost-ball search), in 
    that has turned past an obstacle's end would swing its side into it once the end has left
    the cones (the 5-12 mm passes of environment 2 and the glass pane). Every echo nearer than
    ``memory_range`` is remembered for ``memory_time`` s as three points (the cone's axis and
-   edges at that range) in a frame dead-reckoned from the commands (:class:`EchoMemory`); a
+   edges at that range) in a frame dead-reckoned from the commands (:class:`EchoMemory`);
+   every later reading forgets the points well inside its cone nearer than its range (less
+   ``CLEAR_MARGIN``), as a costmap clears along its rays: the sonar hears through them, so
+   they were a dead-reckoning error or a cone-edge guess (the phantoms in the path that made
+   the robot creep, and whose expiry let it turn into a box in environment 2 seed 3); a
    remembered point beside or just ahead of the footprint (within ``side_margin`` of its
    side, up to ``side_lookahead`` ahead of it) forbids turning towards its side (omega is
    cut to zero, forward motion stays allowed); points on both sides allow only the turn
@@ -117,6 +121,8 @@ ROTATION_SPEED = 0.02   # m/s: slower than this the robot turns in place (rotati
 ROTATION_PROBE = 0.05   # rad, the small turn whose effect on each remembered point is checked
 ROTATION_MARGIN = 0.05  # m, clearance kept by a turn in place (the benchmark's 5 cm goal)
 PATH_TURN = 0.4         # rad/s, turn away from a remembered point in the straight path
+CLEAR_MARGIN = 0.05     # m short of a live range within which remembered points are kept
+CLEAR_CONE = 0.8        # fraction of the cone's half angle in which a live range clears
 
 
 class EchoMemory:
@@ -142,7 +148,9 @@ class EchoMemory:
                      theta + omega * dt)
 
     def add(self, side: str, range_m: float, stamp: float, max_range: float) -> None:
-        """Remember an echo of ``side`` (axis and cone edges) if nearer than ``max_range``."""
+        """Remember an echo of ``side`` (axis and cone edges) if nearer than ``max_range``;
+        first, any reading clears what its cone hears through (:meth:`clear_seen`)."""
+        self.clear_seen(side, range_m, max_range)
         if not (math.isfinite(range_m) and range_m < max_range):
             return
         mount = self.sonar.left_mount if side == 'left' else self.sonar.right_mount
@@ -154,6 +162,35 @@ class EchoMemory:
             angle = theta + mount[2] + offset
             self.points.append((sx + range_m * math.cos(angle),
                                 sy + range_m * math.sin(angle), stamp))
+
+    def clear_seen(self, side: str, range_m: float, max_range: float) -> None:
+        """A reading of ``side`` (no echo: +inf) clears what its cone hears through, as a
+        costmap's obstacle layer clears along its rays; NaN and -inf clear nothing."""
+        if math.isnan(range_m) or range_m == -math.inf:
+            return
+        mount = self.sonar.left_mount if side == 'left' else self.sonar.right_mount
+        x, y, theta = self.pose
+        c, s = math.cos(theta), math.sin(theta)
+        sx, sy = x + c * mount[0] - s * mount[1], y + s * mount[0] + c * mount[1]
+        self.clear_cone(sx, sy, theta + mount[2], min(range_m, max_range))
+
+    def clear_cone(self, sx: float, sy: float, axis: float, reach: float) -> None:
+        """Drop remembered points well inside the cone at (sx, sy) along ``axis`` and nearer
+        than ``reach`` - CLEAR_MARGIN: the sonar now hears nothing there (the first echo
+        would be theirs), so they were a dead-reckoning error or a cone-edge guess."""
+        inner = 0.5 * self.sonar.field_of_view * CLEAR_CONE
+        limit = reach - CLEAR_MARGIN
+        if limit <= 0 or not self.points:
+            return
+        kept = []
+        for point in self.points:
+            dx, dy = point[0] - sx, point[1] - sy
+            bearing = math.atan2(dy, dx) - axis
+            off = math.atan2(math.sin(bearing), math.cos(bearing))
+            if abs(off) < inner and math.hypot(dx, dy) < limit:
+                continue
+            kept.append(point)
+        self.points = kept
 
     def forget(self, now: float, memory_time: float) -> None:
         """Drop echoes older than ``memory_time``."""

@@ -14,9 +14,16 @@ detection:
 
 Whatever the phase, the robot never travels more than ``max_blind_distance`` m on commanded
 forward speed without a detection: once the next step would pass it, forward motion ends and
-the turn starts. A detection at any time ends the search (phase ``track``). Distances and
-angles are integrated from the commands this class returns (``dt`` from the caller); the
-safety layer after it can only lower them, so the bound holds for what is published.
+the turn starts. A detection at any time ends the search (phase ``track``).
+
+Distances and angles are integrated from what was *published* (:meth:`BallSearch.advance`,
+called by the owner with the command in force over each interval), not from what the search
+asked for: the safety layer after it may refuse a turn in place (a remembered obstacle that a
+corner would swing into). Counted from its own requests, a refused turn used up the whole
+budget and the search ended in ``wait`` without having turned at all: the ball out of view
+and the robot at rest for good (the whole-graph stalls of environments 2 and 3). A turn that
+is refused for ``TURN_REFUSED`` s goes the other way instead (the budget, counted in either
+direction, is still at most ``max_turn``).
 """
 from __future__ import annotations
 
@@ -27,6 +34,8 @@ PHASES = ('track', 'keep', 'turn', 'wait')
 # s without a detection that still count as tracking (the detector runs at 15 fps and may
 # miss a frame or two); only names the phase, the keep_time bound runs from the detection.
 TRACK_GRACE = 0.25
+# s of a search turn refused by the safety layer after which the turn goes the other way.
+TURN_REFUSED = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,7 +70,22 @@ class BallSearch:
         self.blind_distance = 0.0      # m commanded since the last detection
         self.turned = 0.0              # rad commanded in the turn phase
         self._seen_stamp: float | None = None
-        self._last = (0.0, 0.0)
+        self._last = (0.0, 0.0)        # what the search asked for last
+        self._side = 0.0               # +1 CCW, -1 CW: the turn's direction (0: not chosen)
+        self._refused = 0.0            # s of the turn refused since it started or flipped
+
+    def advance(self, published: tuple[float, float], dt: float) -> None:
+        """Count ``dt`` s of the command that was actually published (after the safety
+        layer) towards the blind distance and, in the turn phase, the turn."""
+        if dt <= 0:
+            return
+        v, omega = published
+        self.blind_distance += abs(v) * dt
+        if self.phase == 'turn':
+            self.turned += abs(omega) * dt
+            asked = self._last[1]
+            if asked != 0.0 and omega * asked <= 0.1 * asked * asked:
+                self._refused += dt
 
     def halt(self) -> None:
         """The robot was stopped (stale inputs, model error): nothing is being commanded."""
@@ -80,12 +104,10 @@ class BallSearch:
         dt = max(0.0, float(dt))
         if self._seen_stamp is None:
             self._seen_stamp = ball_seen_stamp if math.isfinite(ball_seen_stamp) else now
-        self.blind_distance += abs(self._last[0]) * dt
-        if self.phase == 'turn':
-            self.turned += abs(self._last[1]) * dt
         if ball_seen_stamp > self._seen_stamp:          # seen again since the last step
             self._seen_stamp = ball_seen_stamp
             self.phase, self.blind_distance, self.turned = 'track', 0.0, 0.0
+            self._side, self._refused = 0.0, 0.0
         if not params.search_enabled:
             self._last = command
             return command
@@ -99,11 +121,14 @@ class BallSearch:
         if self.phase == 'turn' and self.turned >= params.max_turn:
             self.phase = 'wait'
         if self.phase == 'turn':
-            # x_angle right of the centre: the ball left on the right -> clockwise (omega < 0).
-            side = -1.0 if x_angle > 0.5 * self.frame_width else 1.0
+            if self._side == 0.0:
+                # x_angle right of the centre: the ball left on the right -> clockwise.
+                self._side = -1.0 if x_angle > 0.5 * self.frame_width else 1.0
+            elif self._refused >= TURN_REFUSED:
+                self._side, self._refused = -self._side, 0.0
             remaining = params.max_turn - self.turned
             speed = params.turn_speed if dt <= 0 else min(params.turn_speed, remaining / dt)
-            out = (0.0, side * speed)
+            out = (0.0, self._side * speed)
         elif self.phase == 'wait':
             out = (0.0, 0.0)
         else:

@@ -119,6 +119,7 @@ def run_search(search, seen_until, x_angle, steps, dt=0.5, command=(0.2, 0.3)):
         now = k * dt
         out.append((search.step(command, min(now, seen_until), x_angle, now, dt),
                     search.phase))
+        search.advance(out[-1][0], dt)          # published as asked (no safety layer)
     return out
 
 
@@ -142,6 +143,39 @@ def test_search_never_drives_more_than_the_blind_distance_and_resets_when_seen()
     assert out[-1][1] == 'wait'
     assert search.step((0.3, 0.0), 20.4, 160.0, 20.5, 0.5) == (0.3, 0.0)     # seen again
     assert search.phase == 'track' and search.blind_distance == 0.0
+
+
+def test_search_counts_the_published_turn_and_turns_the_other_way_when_refused():
+    # The safety layer refuses the clockwise turn in place (an echo remembered at t = 1 s
+    # beside the front-right corner, forgotten at 5 s): the search must neither count the
+    # refused turn nor end in 'wait' before a whole turn has really been published (it goes
+    # the other way meanwhile). Counted from its requests it waited after 4.8 rad.
+    loop = PlanningLoop(lambda f: (0.0, 0.0))
+    loop.safety.memory.points = [(0.06, -0.08, 1.0)]
+    feed(loop, 0.0, x_angle=300.0)                 # last seen right of the centre: CW first
+    published, phases, wait_at, first_turn = {'cw': 0.0, 'ccw': 0.0}, [], None, None
+    for tick in range(1, 1101):                    # 22 s in 20 ms ticks, like the node
+        now = tick * 0.02
+        if tick % 5 == 0:
+            loop.on_range('left', 4.0, now, 0.02, 4.0)
+            loop.on_range('right', 4.0, now, 0.02, 4.0)
+            loop.inputs.update_close(False, now)
+        if tick % 25 == 0:
+            decision = loop.plan(now)
+            phases.append(decision.phase)
+            if decision.phase == 'wait' and wait_at is None:
+                wait_at = dict(published)
+        else:
+            loop.recheck(now)
+        omega = loop.command[1]
+        published['ccw' if omega > 0 else 'cw'] += abs(omega) * 0.02
+        if omega != 0.0 and first_turn is None:
+            first_turn = omega
+    assert 'turn' in phases and wait_at is not None
+    assert first_turn > 0                          # the refused clockwise turn went CCW
+    turned = wait_at['cw'] + wait_at['ccw']
+    assert turned == pytest.approx(2.0 * math.pi, abs=0.1)     # one whole turn, then wait
+    assert published['cw'] + published['ccw'] == pytest.approx(turned, abs=1e-9)
 
 
 # -- planning loop --------------------------------------------------------------------------
@@ -228,6 +262,21 @@ def test_a_remembered_point_in_the_straight_path_turns_the_robot_away():
     assert v == 0.2 and omega >= 0.4 and 'in the path' in layer.reason
     # Facing something live (slow-down zone): the front zones decide, no steering.
     assert layer.zone_limit((0.2, 0.0), view(left=0.3, right=0.3))[1] == 0.0
+
+
+def test_a_live_range_clears_remembered_points_its_cone_hears_through():
+    loop = PlanningLoop(lambda f: (0.2, 0.0))
+    # In the right cone, 0.24 m from the sonar, in the straight path: the robot turns away.
+    loop.safety.memory.points = [(0.3, -0.05, 0.0), (0.1, -0.2, 0.0)]
+    assert loop.safety.zone_limit((0.2, 0.0), view())[1] > 0.0
+    loop.on_range('right', 0.27, 0.1, 0.02, 4.0)    # an echo just beyond it: kept
+    assert (0.3, -0.05, 0.0) in loop.safety.memory.points
+    loop.on_range('right', 1.0, 0.2, 0.02, 4.0)     # hears through it: forgotten
+    assert (0.3, -0.05, 0.0) not in loop.safety.memory.points
+    assert (0.1, -0.2, 0.0) in loop.safety.memory.points     # outside the cone: kept
+    assert loop.safety.zone_limit((0.2, 0.0), view()) == (0.2, 0.0)
+    loop.on_range('right', math.nan, 0.3, 0.02, 4.0)          # a missed echo clears nothing
+    assert (0.1, -0.2, 0.0) in loop.safety.memory.points
 
 
 def test_turning_in_place_is_refused_only_towards_a_point_a_corner_can_reach():
