@@ -22,10 +22,11 @@ Applied to every command after the network (and after the lost-ball search), in 
    the cones (the 5-12 mm passes of environment 2 and the glass pane). Every echo nearer than
    ``memory_range`` is remembered for ``memory_time`` s as three points (the cone's axis and
    edges at that range) in a frame dead-reckoned from the commands (:class:`EchoMemory`);
-   every later reading forgets the points well inside its cone nearer than its range (less
-   ``CLEAR_MARGIN``), as a costmap clears along its rays: the sonar hears through them, so
-   they were a dead-reckoning error or a cone-edge guess (the phantoms in the path that made
-   the robot creep, and whose expiry let it turn into a box in environment 2 seed 3); a
+   every later reading forgets the edge points (guesses: the echo may have come from
+   anywhere across the cone) well inside its cone nearer than its range less
+   ``CLEAR_MARGIN``, as a costmap clears along its rays: the sonar hears through them (the
+   phantoms in the path that made the robot creep, and whose expiry let it turn into a box in
+   environment 2 seed 3); a
    remembered point beside or just ahead of the footprint (within ``side_margin`` of its
    side, up to ``side_lookahead`` ahead of it) forbids turning towards its side (omega is
    cut to zero, forward motion stays allowed); points on both sides allow only the turn
@@ -131,7 +132,7 @@ class EchoMemory:
     def __init__(self, sonar: SonarConfig | None = None) -> None:
         self.sonar = sonar or SonarConfig()
         self.pose = (0.0, 0.0, 0.0)          # x, y, theta of base_link in the memory frame
-        self.points: list[tuple[float, float, float]] = []   # (x, y, stamp)
+        self.points: list[tuple] = []   # (x, y, stamp[, edge guess])
 
     def clear(self) -> None:
         """Forget every echo."""
@@ -161,7 +162,7 @@ class EchoMemory:
         for offset in (-half, 0.0, half):
             angle = theta + mount[2] + offset
             self.points.append((sx + range_m * math.cos(angle),
-                                sy + range_m * math.sin(angle), stamp))
+                                sy + range_m * math.sin(angle), stamp, offset != 0.0))
 
     def clear_seen(self, side: str, range_m: float, max_range: float) -> None:
         """A reading of ``side`` (no echo: +inf) clears what its cone hears through, as a
@@ -175,9 +176,10 @@ class EchoMemory:
         self.clear_cone(sx, sy, theta + mount[2], min(range_m, max_range))
 
     def clear_cone(self, sx: float, sy: float, axis: float, reach: float) -> None:
-        """Drop remembered points well inside the cone at (sx, sy) along ``axis`` and nearer
-        than ``reach`` - CLEAR_MARGIN: the sonar now hears nothing there (the first echo
-        would be theirs), so they were a dead-reckoning error or a cone-edge guess."""
+        """Drop remembered cone-edge guesses well inside the cone at (sx, sy) along ``axis``
+        and nearer than ``reach`` - CLEAR_MARGIN: the sonar now hears nothing there (the first
+        echo would be theirs). Axis points, the measured echoes, are kept: one that drifted
+        into the cone still stands for a real obstacle near it."""
         inner = 0.5 * self.sonar.field_of_view * CLEAR_CONE
         limit = reach - CLEAR_MARGIN
         if limit <= 0 or not self.points:
@@ -187,7 +189,7 @@ class EchoMemory:
             dx, dy = point[0] - sx, point[1] - sy
             bearing = math.atan2(dy, dx) - axis
             off = math.atan2(math.sin(bearing), math.cos(bearing))
-            if abs(off) < inner and math.hypot(dx, dy) < limit:
+            if len(point) > 3 and point[3] and abs(off) < inner and math.hypot(dx, dy) < limit:
                 continue
             kept.append(point)
         self.points = kept
@@ -202,7 +204,7 @@ class EchoMemory:
         x, y, theta = self.pose
         c, s = math.cos(theta), math.sin(theta)
         return [(c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y))
-                for px, py, _ in self.points]
+                for px, py, *_ in self.points]
 
 
 def _towards(target: float, previous: float, step: float) -> float:

@@ -266,17 +266,23 @@ def test_a_remembered_point_in_the_straight_path_turns_the_robot_away():
 
 def test_a_live_range_clears_remembered_points_its_cone_hears_through():
     loop = PlanningLoop(lambda f: (0.2, 0.0))
-    # In the right cone, 0.24 m from the sonar, in the straight path: the robot turns away.
-    loop.safety.memory.points = [(0.3, -0.05, 0.0), (0.1, -0.2, 0.0)]
+    # A cone-edge guess in the right cone, 0.24 m from the sonar, in the straight path: the
+    # robot turns away from it.
+    guess, outside = (0.3, -0.05, 0.0, True), (0.1, -0.2, 0.0, True)
+    loop.safety.memory.points = [guess, outside]
     assert loop.safety.zone_limit((0.2, 0.0), view())[1] > 0.0
     loop.on_range('right', 0.27, 0.1, 0.02, 4.0)    # an echo just beyond it: kept
-    assert (0.3, -0.05, 0.0) in loop.safety.memory.points
-    loop.on_range('right', 1.0, 0.2, 0.02, 4.0)     # hears through it: forgotten
-    assert (0.3, -0.05, 0.0) not in loop.safety.memory.points
-    assert (0.1, -0.2, 0.0) in loop.safety.memory.points     # outside the cone: kept
+    assert guess in loop.safety.memory.points
+    loop.on_range('right', math.nan, 0.2, 0.02, 4.0)          # a missed echo clears nothing
+    assert guess in loop.safety.memory.points
+    loop.on_range('right', 1.0, 0.3, 0.02, 4.0)     # hears through it: forgotten
+    assert guess not in loop.safety.memory.points
+    assert outside in loop.safety.memory.points              # outside the cone: kept
     assert loop.safety.zone_limit((0.2, 0.0), view()) == (0.2, 0.0)
-    loop.on_range('right', math.nan, 0.3, 0.02, 4.0)          # a missed echo clears nothing
-    assert (0.1, -0.2, 0.0) in loop.safety.memory.points
+    measured = (0.3, -0.05, 0.0, False)             # a measured (axis) echo is kept
+    loop.safety.memory.points = [measured]
+    loop.on_range('right', 1.0, 0.4, 0.02, 4.0)
+    assert measured in loop.safety.memory.points
 
 
 def test_turning_in_place_is_refused_only_towards_a_point_a_corner_can_reach():
