@@ -33,10 +33,15 @@ def test_robot_follows_the_ball_and_rests_at_it_without_touching_anything(
     ros.spin_until(lambda: run.returncode is not None, 240.0)
     assert run.returncode == 0, run.output()[-6000:]
     summary = json.loads((output / 'summary.json').read_text())
+    # On a failure, show what the planner decided (search phases, safety limits, stops).
+    decisions = [line for line in run.output().splitlines()
+                 if 'lost-ball search' in line or 'safety layer' in line
+                 or 'zero twist' in line][-40:]
+    context = (summary, '\n'.join(decisions))
 
-    assert summary['collisions'] == 0, summary
-    assert summary['path_length'] > 1.0, summary            # it really followed the ball
-    assert summary['ball_reached'], summary                 # ends within reach of the ball
+    assert summary['collisions'] == 0, context
+    assert summary['path_length'] > 1.0, context            # it really followed the ball
+    assert summary['ball_reached'], context                 # ends within reach of the ball
     assert close_flags and all(flag.data for flag in close_flags[-5:]), \
         'the detector does not show the red (close) circle at the end'
     final = truth[-1].twist.twist
