@@ -6,6 +6,7 @@
     benchmark --replay mlp:env1:3:0.5          # one run again, its figures printed
     benchmark --replay mlp:env1:3:0.5 --ros    # the same run through the full ROS graph
     benchmark --period-study                   # the MLP planned every 0.5 s, 0.2 s, 0.07 s
+    benchmark --perturbation all --world-seeds 1 --random 2   # robustness.json
 
 (a) Every run of :mod:`follower_core.evaluation_suite` (shipped scenarios x world seeds and
 random scenarios from reserved seeds) for each policy through the ROS-free closed loop;
@@ -17,6 +18,9 @@ table, and lists every failed run with the command that replays it.
 from __future__ import annotations
 
 import argparse
+import functools
+import hashlib
+import importlib.util
 import json
 import os
 import shutil
@@ -67,10 +71,63 @@ def parse_key(key: str, paths: dict[str, str]) -> suite.RunSpec:
     parts = key.split(':')
     if len(parts) >= 4 and parts[1] == 'random':
         parts = [parts[0], f'random:{parts[2]}'] + parts[3:]
-    if len(parts) not in (3, 4):
-        raise ValueError(f'run key {key!r} must be policy:scenario:seed[:time_step]')
-    step = float(parts[3]) if len(parts) == 4 else 0.5
-    return suite.RunSpec(parts[0], parts[1], int(parts[2]), step, paths.get(parts[0], ''))
+    if len(parts) not in (3, 4, 5):
+        raise ValueError(f'run key {key!r} must be '
+                         'policy:scenario:seed[:time_step[:perturbation]]')
+    step = float(parts[3]) if len(parts) >= 4 else 0.5
+    perturbation = parts[4] if len(parts) == 5 else ''
+    return suite.RunSpec(parts[0], parts[1], int(parts[2]), step, paths.get(parts[0], ''),
+                         perturbation)
+
+
+# Packages whose code a ROS graph run executes (the closed loop runs follower_core alone).
+ROS_PACKAGES = ('follower_ros', 'follower_drivers', 'follower_perception', 'follower_planner',
+                'follower_control', 'follower_bringup')
+
+
+def _hash_tree(digest: Any, root: Path, patterns: tuple[str, ...] = ('*.py', '*.yaml')) -> None:
+    for pattern in patterns:
+        for path in sorted(root.rglob(pattern)):
+            if '__pycache__' in path.parts:
+                continue
+            digest.update(str(path.relative_to(root)).encode())
+            digest.update(path.read_bytes())
+
+
+@functools.lru_cache(maxsize=None)
+def code_fingerprint(ros: bool = False) -> str:
+    """SHA-256 (16 hex digits) of the code and data a run executes: every .py and .yaml file of
+    follower_core (world, scenarios, loop, safety layer, metrics), and with ``ros`` those of
+    the ROS packages and their installed config files."""
+    digest = hashlib.sha256()
+    names = ('follower_core',) + (ROS_PACKAGES if ros else ())
+    for name in names:
+        spec = importlib.util.find_spec(name)
+        if spec is None or not spec.submodule_search_locations:
+            digest.update(f'{name}: missing'.encode())
+            continue
+        for location in spec.submodule_search_locations:
+            _hash_tree(digest, Path(location))
+        if ros:
+            try:
+                from ament_index_python.packages import get_package_share_directory
+                config = Path(get_package_share_directory(name)) / 'config'
+                if config.is_dir():
+                    _hash_tree(digest, config, ('*.yaml',))
+            except (ImportError, LookupError, ValueError):
+                pass
+    return digest.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=None)
+def _file_hash(path: str) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()[:16] if path else ''
+
+
+def run_fingerprint(spec: suite.RunSpec, ros: bool = False) -> str:
+    """What a cached result of ``spec`` must have been made with to be served again: the code
+    fingerprint and the model file's content (a retrained model or any code change reruns)."""
+    return f'{code_fingerprint(ros)}-{_file_hash(spec.model_path)}'
 
 
 def replay_command(spec: suite.RunSpec, ros: bool = False) -> str:
@@ -218,7 +275,7 @@ def run_ros(spec: suite.RunSpec, work: Path, *, domain_id: int, real_time_factor
                               'world_seed': spec.world_seed, 'time_step': spec.time_step,
                               'runner': 'ros_graph', 'wall_seconds': wall}
     result.update(suite.metrics(trace, suite.designed_following_distance(scenario)))
-    result.update(suite.rule_reaction(scenario, trace))
+    result.update(suite.rule_reaction(scenario, trace, summary.get('obstacle_appearances', ())))
     if keep_topics:
         result['topics'] = {
             'truth': truth.tolist(),
@@ -265,6 +322,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help='instead of the suite: the MLP at each planning period of '
                              '--periods on the shipped scenarios and --random scenarios')
     parser.add_argument('--periods', default=','.join(f'{p:g}' for p in PERIODS))
+    parser.add_argument('--perturbation', default=None,
+                        help="instead of the suite: the MLP with each comma-separated "
+                             "perturbation of follower_core.sim.perturbations ('all': every "
+                             'one), and without, on the shipped scenarios at --world-seeds and '
+                             '--random scenarios; writes robustness.json')
     parser.add_argument('--replay', default=None, help='policy:scenario:seed[:time_step]')
     parser.add_argument('--ros', action='store_true', help='with --replay: through ROS')
     parser.add_argument('--out', type=Path, default=None,
@@ -296,15 +358,22 @@ def replay(args: argparse.Namespace) -> int:
 
 
 def _read_cache(path: Path | None) -> dict[str, dict[str, Any]]:
-    """Finished runs of a --cache file by key ('ros_graph/' + key for ROS graph runs)."""
+    """Finished runs of a --cache file by key ('ros_graph/' + key for ROS graph runs) and
+    fingerprint: ``cache.get(cache_key(spec))`` serves a run only if it was made by the same
+    code and model (:func:`run_fingerprint`); older lines are ignored, never served."""
     cache: dict[str, dict[str, Any]] = {}
     if path is not None and path.is_file():
         for line in path.read_text(encoding='utf-8').splitlines():
             if line.strip():
                 result = json.loads(line)
                 prefix = 'ros_graph/' if result.get('runner') == 'ros_graph' else ''
-                cache[prefix + result['key']] = result
+                cache[f"{prefix}{result['key']}@{result.get('fingerprint', '')}"] = result
     return cache
+
+
+def cache_key(spec: suite.RunSpec, ros: bool = False) -> str:
+    """The key of ``spec``'s result in a cache read by :func:`_read_cache`."""
+    return f"{'ros_graph/' if ros else ''}{spec.key}@{run_fingerprint(spec, ros)}"
 
 
 def _append_cache(path: Path | None, result: dict[str, Any]) -> None:
@@ -323,12 +392,13 @@ def run_ros_subset(keys: list[str], paths: dict[str, str], rtf: float, progress:
     with tempfile.TemporaryDirectory(prefix='benchmark-ros-') as work:
         for key in tqdm(keys, desc='ros graph', unit='run', disable=None if progress else True):
             spec = parse_key(f'mlp:{key}:0.5', paths)
-            cached = cache.get('ros_graph/' + spec.key)
+            cached = cache.get(cache_key(spec, ros=True))
             if cached is not None and 'error' not in cached:
                 results.append(cached)
                 continue
             try:
                 result = run_ros(spec, Path(work), domain_id=_domain(), real_time_factor=rtf)
+                result['fingerprint'] = run_fingerprint(spec, ros=True)
                 _append_cache(cache_file, result)
             except (RuntimeError, subprocess.TimeoutExpired) as error:
                 print(f'benchmark: {error}', file=sys.stderr)
@@ -383,7 +453,21 @@ def main(argv: list[str] | None = None) -> int:
         paths = model_paths()
         policies = [p for p in args.policies.split(',') if p]
         shipped = [s for s in args.shipped.split(',') if s]
-        if args.period_study:
+        if args.perturbation:
+            from follower_core.sim.perturbations import PERTURBATIONS
+            names = list(PERTURBATIONS) if args.perturbation == 'all' else \
+                [n for n in args.perturbation.split(',') if n]
+            for name in names:
+                if name not in PERTURBATIONS:
+                    raise ValueError(f'unknown perturbation {name!r}; known: '
+                                     f'{sorted(PERTURBATIONS)}')
+            specs = []
+            for name in [''] + names:
+                specs += suite.suite_specs(['mlp'], world_seeds=_ints(args.world_seeds),
+                                           random_count=args.random, shipped=shipped,
+                                           random_world_seeds=_ints(args.random_world_seeds),
+                                           model_paths=paths, perturbation=name)
+        elif args.period_study:
             specs = []
             for period in (float(p) for p in args.periods.split(',') if p):
                 specs += suite.suite_specs(['mlp'], world_seeds=_ints(args.world_seeds),
@@ -402,25 +486,29 @@ def main(argv: list[str] | None = None) -> int:
                                            random_world_seeds=_ints(args.random_world_seeds),
                                            model_paths=paths)
         cache = _read_cache(args.cache)
-        todo = [spec for spec in specs if spec.key not in cache]
+        todo = [spec for spec in specs if cache_key(spec) not in cache]
+        fingerprints = {spec.key: run_fingerprint(spec) for spec in todo}
+
+        def finished(result: dict[str, Any]) -> None:
+            result['fingerprint'] = fingerprints[result['key']]
+            _append_cache(args.cache, result)
         started = time.perf_counter()
         new = suite.run_specs(todo, workers=args.workers, ray_address=args.ray_address,
-                              progress=progress,
-                              on_result=lambda r: _append_cache(args.cache, r))
+                              progress=progress, on_result=finished)
         wall = time.perf_counter() - started
         done = {r['key']: r for r in new}
-        results = [cache.get(spec.key) or done[spec.key] for spec in specs]
+        results = [cache.get(cache_key(spec)) or done[spec.key] for spec in specs]
         summary = suite.summarise(results)
         shared = {(r['scenario'], r['world_seed']) for r in results if r['policy'] != 'mlp'}
         mlp_shared = [r for r in results if r['policy'] == 'mlp'
                       and (r['scenario'], r['world_seed']) in shared]
-        if not args.period_study and mlp_shared and \
+        if not (args.period_study or args.perturbation) and mlp_shared and \
                 len(mlp_shared) < sum(r['policy'] == 'mlp' for r in results):
             # the baselines ran fewer runs: the MLP on exactly those, for a like-for-like row
             summary['mlp (baseline runs)'] = suite.summarise(mlp_shared)['mlp']
         ros_results: list[dict[str, Any]] = []
-        ros_keys = [k for k in args.ros_subset.split(',') if k] if not args.period_study \
-            else []
+        ros_keys = [k for k in args.ros_subset.split(',') if k] \
+            if not (args.period_study or args.perturbation) else []
         ros_wall = 0.0
         if ros_keys:
             started = time.perf_counter()
@@ -430,7 +518,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError, ImportError) as error:
         print(f'benchmark: {error}', file=sys.stderr)
         return 1
-    name = 'planning_period' if args.period_study else 'benchmark'
+    name = 'planning_period' if args.period_study else \
+        'robustness' if args.perturbation else 'benchmark'
     out = args.out or RESULTS / f'{name}.json'
     failures = [{'key': r['key'], 'command': replay_command(parse_key(r['key'], paths))}
                 for r in results if not r['success']]
@@ -439,12 +528,17 @@ def main(argv: list[str] | None = None) -> int:
         'workers': args.workers, 'ray_address': args.ray_address,
         'closed_loop_wall_seconds': wall, 'ros_graph_wall_seconds': ros_wall,
         'runs_from_cache': len(results) - len(new),
+        'code_fingerprint': code_fingerprint(),
         'definitions': {'distance_tolerance_m': suite.DISTANCE_TOLERANCE,
                         'rest_speed_mps': suite.REST_SPEED, 'lost_limit_s': suite.LOST_LIMIT,
                         'reaction_zone_m': suite.REACTION_ZONE,
+                        'sudden_obstacle_rule': suite.SUDDEN_RULE,
                         'random_seeds': 'evaluation_suite.reserved_random_seeds'},
         'summary': summary, 'failures': failures, 'runs': results}
     table = suite.markdown_table(summary, smoothness=args.period_study)
+    if args.perturbation:
+        document['robustness'] = suite.robustness_summary(results)
+        table = suite.robustness_table(document['robustness'])
     text = [f'# {name}', '', table, '']
     if ros_results:
         ros_summary = suite.summarise([r for r in ros_results if 'error' not in r])

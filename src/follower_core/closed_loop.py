@@ -123,6 +123,8 @@ class Episode:
     duration: float
     trace: dict[str, np.ndarray] = dataclasses.field(default_factory=dict)  # 50 Hz truth
     max_blind_travel: float = 0.0  # m, longest true path travelled without a detection
+    # s at which each obstacle of the scenario appeared (World.obstacle_appearances)
+    obstacle_appearances: tuple[float | None, ...] = ()
 
     @property
     def rows(self) -> int:
@@ -352,7 +354,8 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
         trace={} if not trace else dict(zip(
             ('time', 'x', 'y', 'theta', 'v', 'omega', 'odom_v', 'odom_omega'),
             np.asarray(trace_rows, dtype=np.float64).T)),
-        max_blind_travel=float(max_blind_travel))
+        max_blind_travel=float(max_blind_travel),
+        obstacle_appearances=world.obstacle_appearances)
 
 
 def _apply_noise(command: tuple[float, float], noise: ExecutionNoise,

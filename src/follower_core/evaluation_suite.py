@@ -66,6 +66,10 @@ LOST_LIMIT = 4.0             # s, longest stretch without a detection allowed in
 REACTION_ZONE = 0.8          # m, a sudden obstacle this close ahead needs a reaction ...
 CORRIDOR_HALF_WIDTH = 0.25   # m, ... when some of it is this close to the robot's heading line
 SUDDEN_UNAVOIDABLE = 0.05    # m, a sudden obstacle appearing closer than this is unavoidable
+# How the benchmark's random sudden obstacles appear (scenario_model.stopping_distance).
+SUDDEN_RULE = ('appear_rule stoppable: at appear_at, or later once the footprint is at least '
+               'STOP_MARGIN + v STOP_REACTION_TIME + v^2 / (2 STOP_DECELERATION) from it '
+               '(0.05 m + v 0.6 s + v^2 / 2 m/s^2, v the true forward speed)')
 REACTION_DV = 0.02           # m/s slower than without the obstacle
 REACTION_DOMEGA = 0.10       # rad/s turned away compared with the run without the obstacle
 
@@ -91,27 +95,31 @@ class RunSpec:
     world_seed: int
     time_step: float = 0.5      # s, planning period
     model_path: str = ''        # mlp / lstm model file
+    perturbation: str = ''      # follower_core.sim.perturbations.PERTURBATIONS name, '' none
 
     @property
     def key(self) -> str:
-        """policy:scenario:seed:time_step, what ``benchmark --replay`` takes."""
-        return f'{self.policy}:{self.scenario}:{self.world_seed}:{self.time_step:g}'
+        """policy:scenario:seed:time_step[:perturbation], what ``benchmark --replay`` takes."""
+        tail = f':{self.perturbation}' if self.perturbation else ''
+        return f'{self.policy}:{self.scenario}:{self.world_seed}:{self.time_step:g}{tail}'
 
 
 def suite_specs(policies: Iterable[str], *, world_seeds: Sequence[int] = WORLD_SEEDS,
                 random_count: int = RANDOM_COUNT, random_world_seeds: Sequence[int] = (1,),
                 shipped: Sequence[str] = SHIPPED_SCENARIOS, time_step: float = 0.5,
-                model_paths: dict[str, str] | None = None) -> list[RunSpec]:
-    """The benchmark's runs: shipped x world_seeds and reserved random scenarios x seeds."""
+                model_paths: dict[str, str] | None = None,
+                perturbation: str = '') -> list[RunSpec]:
+    """The benchmark's runs: shipped x world_seeds and reserved random scenarios x seeds
+    (each with ``perturbation`` applied, see follower_core.sim.perturbations)."""
     model_paths = model_paths or {}
     specs = []
     for policy in policies:
         if policy not in POLICIES:
             raise ValueError(f'unknown policy {policy!r}; known: {list(POLICIES)}')
         path = model_paths.get(policy, '')
-        specs += [RunSpec(policy, name, seed, time_step, path)
+        specs += [RunSpec(policy, name, seed, time_step, path, perturbation)
                   for name in shipped for seed in world_seeds]
-        specs += [RunSpec(policy, f'random:{r}', seed, time_step, path)
+        specs += [RunSpec(policy, f'random:{r}', seed, time_step, path, perturbation)
                   for r in reserved_random_seeds(random_count) for seed in random_world_seeds]
     return specs
 
@@ -162,8 +170,9 @@ def vary_world(scenario: Scenario, world_seed: int) -> Scenario:
 
 
 def spec_scenario(spec: RunSpec) -> Scenario:
-    """The exact world of a run (base scenario varied by its world seed)."""
-    return vary_world(base_scenario(spec.scenario), spec.world_seed)
+    """The exact world of a run (base scenario varied by its world seed, then perturbed)."""
+    from follower_core.sim.perturbations import perturb
+    return perturb(vary_world(base_scenario(spec.scenario), spec.world_seed), spec.perturbation)
 
 
 def designed_following_distance(scenario: Scenario,
@@ -346,7 +355,9 @@ def run_spec(spec: RunSpec, *, keep_trace: bool = False) -> dict[str, Any]:
     trace = episode_trace(episode, scenario)
     result: dict[str, Any] = {'key': spec.key, **dataclasses.asdict(spec)}
     result.pop('model_path')
-    result.update(metrics(trace, designed_following_distance(scenario)))
+    # the distance the robot was designed to follow at: of the camera the software assumes,
+    # not of a perturbed one
+    result.update(metrics(trace, designed_following_distance(base_scenario(spec.scenario))))
     result.update(sudden_reaction(spec, scenario, episode))
     if keep_trace:
         result['trace'] = trace
@@ -355,34 +366,41 @@ def run_spec(spec: RunSpec, *, keep_trace: bool = False) -> dict[str, Any]:
 
 
 def sudden_reaction(spec: RunSpec, scenario: Scenario, episode: Any) -> dict[str, Any]:
-    """Reaction time to the first sudden obstacle that appears in the robot's way."""
+    """Reaction time to the first sudden obstacle that appears in the robot's way (at the time
+    the world really showed it: a 'stoppable' obstacle may wait, ``obstacle_appearances``)."""
     from follower_core.closed_loop import run_episode
     out: dict[str, Any] = {'sudden_in_way': False, 'reaction_time': None}
+    appearances = list(getattr(episode, 'obstacle_appearances', ()))
     for index in sudden_obstacles(scenario):
-        obstacle = scenario.obstacles[index]
+        appeared = appearances[index] if index < len(appearances) else \
+            scenario.obstacles[index].appear_at
+        if appeared is None:
+            continue                         # it never could appear
+        obstacle = dataclasses.replace(scenario.obstacles[index], appear_at=appeared,
+                                       appear_rule='time')
         times = episode.trace['time']
-        k = int(np.searchsorted(times, obstacle.appear_at))
+        k = int(np.searchsorted(times, appeared))
         if k >= len(times):
             continue
         pose = (float(episode.trace['x'][k]), float(episode.trace['y'][k]),
                 float(episode.trace['theta'][k]))
-        distance, lateral = obstacle_ahead(pose, obstacle, obstacle.appear_at)
+        distance, lateral = obstacle_ahead(pose, obstacle, appeared)
         if distance > REACTION_ZONE:
             continue
         free = dataclasses.replace(scenario, obstacles=tuple(
             o for i, o in enumerate(scenario.obstacles) if i != index))
-        end = min(scenario.duration, obstacle.appear_at + 3.0)
+        end = min(scenario.duration, appeared + 3.0)
         counterfactual = run_episode(free, make_policy(spec), seed=spec.world_seed,
                                      time_step=spec.time_step, duration=end,
                                      guard=guard_for(spec))
         contact = np.flatnonzero(episode.steps['collision'] > 0.5)
         until = float(episode.steps['time'][contact[0]]) if contact.size else math.inf
-        out.update(sudden_in_way=True, sudden_distance=distance,
+        out.update(sudden_in_way=True, sudden_distance=distance, sudden_appeared_at=appeared,
                    reaction_time=reaction_time(episode.steps['time'], episode.command,
-                                               counterfactual.command, obstacle.appear_at,
+                                               counterfactual.command, appeared,
                                                lateral, until),
                    reaction_time_rule=_rule(episode.steps['time'], episode.command,
-                                            obstacle.appear_at, lateral))
+                                            appeared, lateral))
         break
     return out
 
@@ -396,27 +414,35 @@ def _rule(command_time: np.ndarray, command: np.ndarray, appear_at: float,
     return reaction_time(command_time, command, held, appear_at, lateral)
 
 
-def rule_reaction(scenario: Scenario, trace: RunTrace) -> dict[str, Any]:
+def rule_reaction(scenario: Scenario, trace: RunTrace,
+                  appearances: Sequence[float | None] = ()) -> dict[str, Any]:
     """Reaction time without a counterfactual run (for the ROS graph, whose runs cannot be
     repeated exactly): the first command after the appearance that is slower than, or turns
     away from, the last command before it. Stored as ``reaction_time`` with
-    ``reaction_definition`` 'rule'."""
+    ``reaction_definition`` 'rule'. ``appearances``: when the world showed each obstacle
+    (the run summary's ``obstacle_appearances``; default: its ``appear_at``)."""
     out: dict[str, Any] = {'sudden_in_way': False, 'reaction_time': None,
                            'reaction_definition': 'rule'}
+    appearances = list(appearances)
     for index in sudden_obstacles(scenario):
-        obstacle = scenario.obstacles[index]
-        k = int(np.searchsorted(trace.time, obstacle.appear_at))
+        appeared = appearances[index] if index < len(appearances) else \
+            scenario.obstacles[index].appear_at
+        if appeared is None:
+            continue
+        obstacle = dataclasses.replace(scenario.obstacles[index], appear_at=appeared,
+                                       appear_rule='time')
+        k = int(np.searchsorted(trace.time, appeared))
         if k >= len(trace.time):
             continue
         theta = float(trace.theta[k]) if trace.theta is not None else 0.0
         distance, lateral = obstacle_ahead((float(trace.x[k]), float(trace.y[k]), theta),
-                                           obstacle, obstacle.appear_at)
+                                           obstacle, appeared)
         if distance > REACTION_ZONE:
             continue
         command = np.stack([trace.command_v, trace.command_omega], axis=1)
-        rule = _rule(trace.command_time, command, obstacle.appear_at, lateral)
-        out.update(sudden_in_way=True, sudden_distance=distance, reaction_time=rule,
-                   reaction_time_rule=rule)
+        rule = _rule(trace.command_time, command, appeared, lateral)
+        out.update(sudden_in_way=True, sudden_distance=distance, sudden_appeared_at=appeared,
+                   reaction_time=rule, reaction_time_rule=rule)
         break
     return out
 
@@ -491,8 +517,8 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
         avoidable = [r for r in rows if r not in unavoidable]
         summary[name] = {
             'runs': len(rows),
-            # random_scenario places sudden obstacles without looking at the robot: some appear
-            # on top of it (closer than SUDDEN_UNAVOIDABLE), where no controller can react
+            # a sudden obstacle that appeared on top of the robot (closer than
+            # SUDDEN_UNAVOIDABLE): none since random_scenario's obstacles are 'stoppable'
             'sudden_unavoidable_runs': len(unavoidable),
             'success_avoidable': sum(r['success'] for r in avoidable),
             'runs_avoidable': len(avoidable),
@@ -516,6 +542,44 @@ def summarise(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
             'failures': [r['key'] for r in rows if not r['success']],
         }
     return summary
+
+
+def robustness_summary(results: Sequence[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per perturbation ('none' first): success and clearance of its runs."""
+    from follower_core.sim.perturbations import PERTURBATIONS
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in results:
+        groups.setdefault(r.get('perturbation') or 'none', []).append(r)
+    out = {}
+    for name in sorted(groups, key=lambda n: (n != 'none', n)):
+        rows = groups[name]
+        clearances = [r['min_clearance'] for r in rows]
+        out[name] = {
+            'description': PERTURBATIONS[name][0] if name in PERTURBATIONS else 'as described',
+            'runs': len(rows), 'success': sum(r['success'] for r in rows),
+            'success_rate': sum(r['success'] for r in rows) / len(rows),
+            'runs_with_collision': sum(r['collisions'] > 0 for r in rows),
+            'min_clearance': float(min(clearances)),
+            'clearance_mean': float(np.mean(clearances)),
+            'final_distance_error_mean': float(np.mean(
+                [abs(r['final_distance'] - r['following_distance_target']) for r in rows])),
+            'time_out_of_view_mean': float(np.mean([r['time_out_of_view'] for r in rows])),
+            'failures': [r['key'] for r in rows if not r['success']]}
+    return out
+
+
+def robustness_table(summary: dict[str, dict[str, Any]]) -> str:
+    """The robustness summary as a Markdown table (one row per perturbation)."""
+    lines = ['| perturbation | what | success | collisions | min clearance (m) | mean clearance '
+             '(m) | rest distance error (m) | out of view (s) |',
+             '|---|---|---|---|---|---|---|---|']
+    for name, s in summary.items():
+        lines.append(f"| {name} | {s['description']} | {s['success']}/{s['runs']} "
+                     f"({100 * s['success_rate']:.0f} %) | {s['runs_with_collision']} "
+                     f"| {s['min_clearance']:.3f} | {s['clearance_mean']:.3f} "
+                     f"| {s['final_distance_error_mean']:.3f} "
+                     f"| {s['time_out_of_view_mean']:.1f} |")
+    return '\n'.join(lines)
 
 
 def _fmt(value: Any, pattern: str) -> str:
@@ -563,10 +627,13 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
                   **{f: getattr(rm, f) for f in (
                       'motor_time_constant', 'max_wheel_acceleration', 'slip_std',
                       'encoder_noise_std', 'footprint_length', 'footprint_width',
-                      'footprint_offset_x')}},
+                      'footprint_offset_x', 'motor_dead_band', 'wheel_radius_scale',
+                      'wheel_separation_scale')}},
         'sonar': {'left_mount': list(sonar.left_mount), 'right_mount': list(sonar.right_mount),
                   **{f: getattr(sonar, f) for f in ('field_of_view', 'min_range', 'max_range',
-                                                    'noise_std', 'missed_echo_probability')}},
+                                                    'noise_std', 'missed_echo_probability',
+                                                    'max_incidence', 'crosstalk_probability',
+                                                    'mount_z')}},
         'camera': {'horizontal_fov_deg': math.degrees(cam.horizontal_fov),
                    **{f: getattr(cam, f) for f in ('mount_x', 'mount_y', 'mount_z', 'tilt',
                                                    'noise_std')}},
@@ -584,10 +651,14 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
                                  'pause': list(path.pauses), 'height': path.height,
                                  'start_delay': path.start_delay}}
     for o in scenario.obstacles:
+        if o.follow_path is not None:
+            raise ValueError(f'obstacle {o.name!r} follows the ball: no scenario file field '
+                             'for that (a ROS-free loop perturbation only)')
         data['obstacles'].append({
             'name': o.name, 'centre': list(o.centre), 'size': list(o.size), 'yaw': o.yaw,
             'height': o.height, 'material': o.material, 'colour': list(o.colour),
-            'appear_at': o.appear_at, 'velocity': list(o.velocity),
+            'appear_at': o.appear_at, 'appear_rule': o.appear_rule,
+            'velocity': list(o.velocity),
             'waypoints': [list(p) for p in o.waypoints], 'speed': o.speed, 'loop': o.loop})
     for d in scenario.distractors:
         data['distractors'].append({'kind': d.kind, 'position': list(d.position),

@@ -58,6 +58,8 @@ def run_summary(scenario_name: str, truth: Any, tracker: RunTracker) -> dict[str
         'final_ball_distance': distance,          # m, base_link to ball centre
         'path_length': tracker.path_length,
         'ball_reached': ball_reached(distance),
+        # s at which each obstacle appeared (scenario order; None: never)
+        'obstacle_appearances': list(getattr(truth, 'obstacle_appearances', ())),
     }
 
 

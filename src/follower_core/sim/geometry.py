@@ -89,6 +89,16 @@ def wedge_nearest_distance(apex: np.ndarray, heading: float, half_angle: float,
     """
     if seg_a.shape[0] == 0:
         return math.inf
+    return float(wedge_segment_distances(apex, heading, half_angle, seg_a, seg_b).min())
+
+
+def wedge_segment_distances(apex: np.ndarray, heading: float, half_angle: float,
+                            seg_a: np.ndarray, seg_b: np.ndarray) -> np.ndarray:
+    """Per segment (n,), the distance from ``apex`` to its part inside the wedge of
+    :func:`wedge_nearest_distance` (inf for a segment wholly outside it)."""
+    out = np.full(seg_a.shape[0], math.inf)
+    if seg_a.shape[0] == 0:
+        return out
     pa = seg_a - apex
     pb = seg_b - apex
     t_lo = np.zeros(seg_a.shape[0])
@@ -111,11 +121,12 @@ def wedge_nearest_distance(apex: np.ndarray, heading: float, half_angle: float,
         t_hi = np.where(flat_outside, -1.0, t_hi)
     valid = t_hi >= t_lo
     if not np.any(valid):
-        return math.inf
+        return out
     d = pb - pa
     clip_a = pa[valid] + t_lo[valid, None] * d[valid]
     clip_b = pa[valid] + t_hi[valid, None] * d[valid]
-    return float(point_segment_distance(np.zeros(2), clip_a, clip_b).min())
+    out[valid] = point_segment_distance(np.zeros(2), clip_a, clip_b)
+    return out
 
 
 def segment_rect_entry(p0: np.ndarray, p1: np.ndarray, rects: np.ndarray) -> np.ndarray:

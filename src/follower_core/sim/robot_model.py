@@ -25,14 +25,18 @@ class RobotModelConfig:
     footprint_width: float = 0.12           # m, along y
     footprint_offset_x: float = 0.0         # m, footprint centre ahead of the axle
     max_substep: float = 0.005              # s, internal integration step
+    # A real build differs from its description (robustness benchmark; defaults: it does not):
+    motor_dead_band: float = 0.0            # rad/s, set-points smaller than this do not turn
+    wheel_radius_scale: float = 1.0         # true wheel radius / the robot description's R
+    wheel_separation_scale: float = 1.0     # true wheel separation / the description's L
 
     def __post_init__(self) -> None:
-        for name in ('motor_time_constant', 'slip_std', 'encoder_noise_std'):
+        for name in ('motor_time_constant', 'slip_std', 'encoder_noise_std', 'motor_dead_band'):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0.0):
                 raise ValueError(f'robot model {name} must be finite and >= 0, '
                                  f'got {getattr(self, name)!r}')
         for name in ('max_wheel_acceleration', 'footprint_length', 'footprint_width',
-                     'max_substep'):
+                     'max_substep', 'wheel_radius_scale', 'wheel_separation_scale'):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0.0):
                 raise ValueError(f'robot model {name} must be finite and > 0, '
                                  f'got {getattr(self, name)!r}')
@@ -88,6 +92,8 @@ class DiffDriveModel:
         tau = self.config.motor_time_constant
         w0 = self.wheel_speed
         target = self.command
+        if self.config.motor_dead_band > 0.0:
+            target = np.where(np.abs(target) < self.config.motor_dead_band, 0.0, target)
         if tau > 0.0:
             decay = math.exp(-h / tau)
             w1 = target + (w0 - target) * decay
@@ -130,7 +136,8 @@ class DiffDriveModel:
         v_r were wheel *angular* rates; with angular rates both need R:
         v = R (w_l + w_r) / 2, omega = R (w_r - w_l) / L (consistent with eqs. 12-14).
         """
-        r, sep = self.robot.wheel_radius, self.robot.wheel_separation
+        r = self.robot.wheel_radius * self.config.wheel_radius_scale
+        sep = self.robot.wheel_separation * self.config.wheel_separation_scale
         left, right = self.wheel_speed
         return r * (left + right) / 2.0, r * (right - left) / sep
 

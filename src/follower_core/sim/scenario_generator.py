@@ -5,6 +5,7 @@ import dataclasses
 
 import numpy as np
 
+from follower_core.sim.geometry import convex_overlap, rect_corners
 from follower_core.sim.scenario_checks import (ball_in_view_at_start, ball_path_clearance,
                                                free_corridor, outside_world,
                                                robot_start_clearance)
@@ -24,6 +25,12 @@ def random_scenario(seed: int, n_obstacles: int = 3, ball_speed: float = 0.15,
     ball's path and 0.3 m from the robot's start, and a 0.1 m-radius robot can get from the start
     to the ball's end (grid search). Difficulty: more obstacles, faster ball, wider spread,
     glass or sudden obstacles. Raises ValueError if no layout is found in ``max_tries``.
+
+    A sudden obstacle (``sudden_probability``) is something put down or stepping in while the
+    robot drives: it never overlaps another obstacle, and it has ``appear_rule='stoppable'``,
+    so the world shows it at its time only if the robot could still stop short of it
+    (:func:`follower_core.sim.scenario_model.stopping_distance` of the robot's speed then),
+    and otherwise as soon as it could: it never drops onto the robot.
     """
     if n_obstacles < 0 or not 0.01 <= ball_speed <= 1.0 or length < 1.2:
         raise ValueError('random_scenario needs n_obstacles >= 0, ball_speed in [0.01, 1] m/s '
@@ -58,13 +65,22 @@ def random_scenario(seed: int, n_obstacles: int = 3, ball_speed: float = 0.15,
             colour=COLOURS['glass'] if glass else
             COLOURS[OBSTACLE_COLOURS[int(rng.integers(len(OBSTACLE_COLOURS)))]],
             appear_at=float(rng.uniform(2.0, 8.0)) if sudden else 0.0,
+            appear_rule='stoppable' if sudden else 'time',
             name=f'obstacle{len(obstacles)}')
         trial = dataclasses.replace(base, obstacles=tuple(obstacles) + (candidate,))
         if ball_path_clearance(trial) < margin or robot_start_clearance(trial) < 0.3 or \
                 outside_world(trial) is not None or not ball_in_view_at_start(trial) or \
-                not free_corridor(trial):
+                not free_corridor(trial) or (sudden and _overlaps(candidate, obstacles)):
             continue
         obstacles.append(candidate)
     return dataclasses.replace(base, obstacles=tuple(obstacles), duration=float(duration),
                                description=f'random scenario (seed {seed}, {n_obstacles} '
                                            f'obstacles, ball {ball_speed} m/s)')
+
+
+def _overlaps(candidate: Obstacle, others: list[Obstacle]) -> bool:
+    """True if the candidate's rectangle overlaps one of ``others`` (at their final places)."""
+    if not others:
+        return False
+    corners = np.array([rect_corners(*o.rect_at(1e9)) for o in others])
+    return bool(np.any(convex_overlap(rect_corners(*candidate.rect_at(1e9)), corners)))

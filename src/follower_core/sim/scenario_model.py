@@ -35,6 +35,21 @@ COLOURS: dict[str, tuple[int, int, int]] = {     # BGR
 # obstacle colours that a yellow-ball detector must not mistake for the ball
 OBSTACLE_COLOURS = ('brown', 'grey', 'blue', 'white', 'black')
 
+# Obstacle.appear_rule 'stoppable': a sudden obstacle (a box put down, a person stepping in)
+# appears at appear_at or, if the robot could not stop short of it then, as soon as it could:
+# the robot's footprint must be at least stopping_distance(v) from it, v its true forward speed.
+APPEAR_RULES = ('time', 'stoppable')
+STOP_REACTION_TIME = 0.6     # s: one planning period (0.5 s) + 100 ms, the reaction allowance
+STOP_DECELERATION = 1.0      # m/s^2 the QuickBot brakes at (the safety layer's accel limit)
+STOP_MARGIN = 0.05           # m left between the stopped robot and the obstacle
+
+
+def stopping_distance(speed: float) -> float:
+    """Distance (m) a robot at ``speed`` m/s needs to stop: it goes on for STOP_REACTION_TIME,
+    then brakes at STOP_DECELERATION, and keeps STOP_MARGIN."""
+    v = max(0.0, float(speed))
+    return STOP_MARGIN + v * STOP_REACTION_TIME + v * v / (2.0 * STOP_DECELERATION)
+
 
 class ScenarioError(ValueError):
     """A scenario file is malformed; the message names the offending field."""
@@ -69,6 +84,16 @@ class Obstacle:
     speed: float = 0.0                     # m/s along the waypoints
     loop: bool = False                     # go back and forth along the waypoints
     name: str = ''
+    appear_rule: str = 'time'              # APPEAR_RULES: exactly at appear_at, or 'stoppable'
+    # the person carrying the ball: the obstacle moves with this path, offset (forward along the
+    # walk's overall direction, left of it) m from the ball; None = a box (the fields above)
+    follow_path: 'BallPath | None' = None
+    follow_offset: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.appear_rule not in APPEAR_RULES:
+            raise ValueError(f'obstacle appear_rule must be one of {APPEAR_RULES}, '
+                             f'got {self.appear_rule!r}')
 
     @property
     def glass(self) -> bool:
@@ -81,6 +106,13 @@ class Obstacle:
 
     def centre_at(self, t: float) -> tuple[float, float]:
         """Centre at time t (m); motion starts when the obstacle appears."""
+        if self.follow_path is not None:
+            (x0, y0), (x1, y1) = self.follow_path.waypoints[0], self.follow_path.waypoints[-1]
+            heading = math.atan2(y1 - y0, x1 - x0) if (x1, y1) != (x0, y0) else 0.0
+            bx, by, _ = self.follow_path.position(t)
+            f, left = self.follow_offset
+            return (bx + f * math.cos(heading) - left * math.sin(heading),
+                    by + f * math.sin(heading) + left * math.cos(heading))
         elapsed = max(0.0, t - self.appear_at)
         if self.waypoints and self.speed > 0.0:
             points = np.array((self.centre,) + self.waypoints, dtype=float)
@@ -99,6 +131,12 @@ class Obstacle:
                     float(np.interp(travelled, knots, points[:, 1])))
         return (self.centre[0] + self.velocity[0] * elapsed,
                 self.centre[1] + self.velocity[1] * elapsed)
+
+    @property
+    def moving(self) -> bool:
+        """True if the obstacle moves (waypoints, a velocity or a followed path)."""
+        return bool(self.waypoints and self.speed > 0) or self.velocity != (0.0, 0.0) or \
+            self.follow_path is not None
 
     def rect_at(self, t: float) -> tuple[float, float, float, float, float]:
         """(cx, cy, length, width, yaw) at time t."""

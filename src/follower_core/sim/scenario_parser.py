@@ -16,8 +16,9 @@ import yaml
 from follower_core.sim.camera import CameraConfig, Lighting
 from follower_core.sim.robot_model import RobotModelConfig
 from follower_core.sim.scenario_checks import outside_world
-from follower_core.sim.scenario_model import (COLOURS, Arena, BallPath, BallSpec, Distractor,
-                                              Obstacle, Scenario, ScenarioError)
+from follower_core.sim.scenario_model import (APPEAR_RULES, COLOURS, Arena, BallPath,
+                                              BallSpec, Distractor, Obstacle, Scenario,
+                                              ScenarioError)
 from follower_core.sim.sonar import SonarConfig
 
 SCENARIO_DIR = Path(__file__).resolve().parent.parent / 'scenarios'
@@ -27,17 +28,19 @@ _KNOWN_FIELDS: dict[str, set[str]] = {
          'lighting', 'ball', 'obstacles', 'distractors'},
     'world': {'x_min', 'x_max', 'y_min', 'y_max', 'walls', 'wall_height', 'wall_colour'},
     'robot': {'start', 'motor_time_constant', 'max_wheel_acceleration', 'slip_std',
-              'encoder_noise_std', 'footprint_length', 'footprint_width', 'footprint_offset_x'},
+              'encoder_noise_std', 'footprint_length', 'footprint_width', 'footprint_offset_x',
+              'motor_dead_band', 'wheel_radius_scale', 'wheel_separation_scale'},
     'robot.start': {'x', 'y', 'theta', 'theta_deg'},
     'sonar': {'left_mount', 'right_mount', 'field_of_view', 'min_range', 'max_range',
-              'noise_std', 'missed_echo_probability'},
+              'noise_std', 'missed_echo_probability', 'max_incidence', 'crosstalk_probability',
+              'mount_z'},
     'camera': {'horizontal_fov_deg', 'mount_x', 'mount_y', 'mount_z', 'tilt', 'noise_std'},
     'lighting': {'brightness', 'colour_cast', 'shadow'},
     'lighting.shadow': {'columns', 'factor'},
     'ball': {'radius', 'colour', 'path'},
     'ball.path': {'waypoints', 'speed', 'pause', 'height', 'start_delay'},
     'obstacles[]': {'name', 'centre', 'size', 'yaw', 'yaw_deg', 'height', 'material', 'colour',
-                    'appear_at', 'velocity', 'waypoints', 'speed', 'loop'},
+                    'appear_at', 'appear_rule', 'velocity', 'waypoints', 'speed', 'loop'},
     'distractors[]': {'kind', 'position', 'colour', 'radius', 'size', 'yaw', 'yaw_deg'},
 }
 
@@ -220,6 +223,7 @@ def _parse_obstacle(section: _Section) -> Obstacle:
         material=material,
         colour=section.colour('colour', COLOURS['glass' if material == 'glass' else 'brown']),
         appear_at=section.number('appear_at', 0.0, 0.0, 1e5),
+        appear_rule=section.text('appear_rule', 'time', APPEAR_RULES),
         velocity=section.vector('velocity', 2, (0.0, 0.0)),
         waypoints=section.points('waypoints', [], minimum=0),
         speed=section.number('speed', 0.0, 0.0, 10.0),
@@ -296,7 +300,13 @@ def parse_scenario(data: Any, source: str = '<scenario>') -> Scenario:
             footprint_width=robot_s.number('footprint_width', defaults.footprint_width,
                                            0.0, 2.0, strict_low=True),
             footprint_offset_x=robot_s.number('footprint_offset_x',
-                                              defaults.footprint_offset_x, -1.0, 1.0))
+                                              defaults.footprint_offset_x, -1.0, 1.0),
+            motor_dead_band=robot_s.number('motor_dead_band', defaults.motor_dead_band,
+                                           0.0, 100.0),
+            wheel_radius_scale=robot_s.number('wheel_radius_scale', defaults.wheel_radius_scale,
+                                              0.5, 2.0),
+            wheel_separation_scale=robot_s.number('wheel_separation_scale',
+                                                  defaults.wheel_separation_scale, 0.5, 2.0))
     except ValueError as error:
         raise ScenarioError(f'{source}: field robot: {error}') from None
     robot_s.done()
@@ -313,7 +323,12 @@ def parse_scenario(data: Any, source: str = '<scenario>') -> Scenario:
         max_range=sonar_s.number('max_range', sd.max_range, 0.0, 20.0, strict_low=True),
         noise_std=sonar_s.number('noise_std', sd.noise_std, 0.0, 1.0),
         missed_echo_probability=sonar_s.number('missed_echo_probability',
-                                               sd.missed_echo_probability, 0.0, 1.0))
+                                               sd.missed_echo_probability, 0.0, 1.0),
+        max_incidence=sonar_s.number('max_incidence', sd.max_incidence, 0.0, math.pi / 2,
+                                     strict_low=True),
+        crosstalk_probability=sonar_s.number('crosstalk_probability',
+                                             sd.crosstalk_probability, 0.0, 1.0),
+        mount_z=sonar_s.number('mount_z', sd.mount_z, 0.0, 2.0))
     if sonar.min_range >= sonar.max_range:
         raise sonar_s.fail('min_range', 'must be below max_range')
     sonar_s.done()

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from follower_core.sim.geometry import wedge_nearest_distance
+from follower_core.sim.geometry import wedge_nearest_distance, wedge_segment_distances
 
 FIELD_OF_VIEW = 0.26    # rad, full cone angle (15 deg, HC-SR04 datasheet)
 MIN_RANGE = 0.02        # m
@@ -33,6 +33,16 @@ class SonarConfig:
     max_range: float = MAX_RANGE
     noise_std: float = 0.01                 # m, Gaussian range noise
     missed_echo_probability: float = 0.01   # probability that a reading is NaN
+    # Imperfections a real build has (robustness benchmark; the defaults switch them off):
+    # a flat surface turned more than this from square-on to the beam's axis sends its echo
+    # away (no echo from it; pi/2 = every surface echoes)
+    max_incidence: float = math.pi / 2      # rad
+    # probability that a sonar hears the other one's echo first (crosstalk): it then reads the
+    # nearer of the two true ranges
+    crosstalk_probability: float = 0.0
+    # beam axis height above the floor: an obstacle lower than the cone's bottom edge at its
+    # distance (mount_z - d tan(fov / 2)) is not seen; 0 = every obstacle is seen
+    mount_z: float = 0.0                    # m
 
     def __post_init__(self) -> None:
         if not 0.0 < self.field_of_view < math.pi:
@@ -46,6 +56,19 @@ class SonarConfig:
         if not 0.0 <= self.missed_echo_probability <= 1.0:
             raise ValueError('sonar missed_echo_probability must be in [0, 1], got '
                              f'{self.missed_echo_probability!r}')
+        if not 0.0 < self.max_incidence <= math.pi / 2:
+            raise ValueError(f'sonar max_incidence must be in (0, pi/2] rad, '
+                             f'got {self.max_incidence!r}')
+        if not 0.0 <= self.crosstalk_probability <= 1.0:
+            raise ValueError('sonar crosstalk_probability must be in [0, 1], got '
+                             f'{self.crosstalk_probability!r}')
+        if not (math.isfinite(self.mount_z) and 0.0 <= self.mount_z <= 2.0):
+            raise ValueError(f'sonar mount_z must be in [0, 2] m, got {self.mount_z!r}')
+
+    @property
+    def filters_echoes(self) -> bool:
+        """True if some surfaces inside the cone give no echo (incidence or height)."""
+        return self.max_incidence < math.pi / 2 or self.mount_z > 0.0
 
 
 def sonar_pose(robot_pose: tuple[float, float, float],
@@ -62,6 +85,26 @@ def true_range(pose: tuple[float, float, float], seg_a: np.ndarray, seg_b: np.nd
     """Noise-free distance from the sonar to the nearest surface segment inside its cone (m)."""
     apex = np.array(pose[:2])
     return wedge_nearest_distance(apex, pose[2], 0.5 * field_of_view, seg_a, seg_b)
+
+
+def filtered_range(pose: tuple[float, float, float], seg_a: np.ndarray, seg_b: np.ndarray,
+                   heights: np.ndarray, config: SonarConfig) -> float:
+    """:func:`true_range` counting only the surfaces that echo: turned at most
+    ``max_incidence`` from square-on to the axis, and tall enough to reach into the cone."""
+    apex = np.array(pose[:2])
+    half = 0.5 * config.field_of_view
+    distance = wedge_segment_distances(apex, pose[2], half, seg_a, seg_b)
+    keep = np.isfinite(distance)
+    if config.mount_z > 0.0:
+        keep &= heights >= config.mount_z - distance * math.tan(half)
+    if config.max_incidence < math.pi / 2:
+        edge = seg_b - seg_a
+        length = np.maximum(np.linalg.norm(edge, axis=1), 1e-12)
+        normal = np.stack([-edge[:, 1], edge[:, 0]], axis=1) / length[:, None]
+        axis = np.array([math.cos(pose[2]), math.sin(pose[2])])
+        incidence = np.arccos(np.clip(np.abs(normal @ axis), 0.0, 1.0))
+        keep &= incidence <= config.max_incidence
+    return float(distance[keep].min()) if np.any(keep) else math.inf
 
 
 def measure(distance: float, config: SonarConfig, rng: np.random.Generator) -> float:

@@ -19,6 +19,7 @@ from follower_core.sim.geometry import (convex_distance, convex_overlap, rect_co
                                         segment_rect_entry)
 from follower_core.sim.robot_model import DiffDriveModel, arc_pose
 from follower_core.sim.scenario import Scenario, load_scenario
+from follower_core.sim.scenario_model import stopping_distance
 
 WALL_THICKNESS = 0.1          # m
 CONTACT_TOLERANCE = 1e-3      # m: closer than this counts as touching
@@ -44,6 +45,8 @@ class GroundTruth:
     collision_count: int                         # number of contacts begun so far
     clearance: float                             # m, footprint to nearest obstacle/wall now
     min_clearance: float                         # m, smallest clearance so far
+    # s at which each obstacle of the scenario appeared (in scenario order), None = not yet
+    obstacle_appearances: tuple[float | None, ...] = ()
 
 
 class World:
@@ -66,8 +69,14 @@ class World:
                                                                                             4, 2)
         self._wall_boxes = [Box(c, scenario.arena.wall_height, scenario.arena.wall_colour)
                             for c in self._wall_corners]
-        self._static = all(not (o.waypoints and o.speed > 0) and o.velocity == (0.0, 0.0)
-                           for o in scenario.obstacles)
+        self._static = not any(o.moving for o in scenario.obstacles)
+        # The obstacles as they are in this run: an obstacle with appear_rule 'stoppable' waits
+        # (appear_at = inf) until the robot could stop short of it (:meth:`_release`).
+        self._pending = {i: o for i, o in enumerate(scenario.obstacles)
+                         if o.appear_rule == 'stoppable' and o.appear_at > 0.0}
+        self.obstacles = tuple(dataclasses.replace(o, appear_at=math.inf)
+                               if i in self._pending else o
+                               for i, o in enumerate(scenario.obstacles))
         self._cache_key: tuple | None = None
         self._cache: np.ndarray | None = None
         self._checked_corners: np.ndarray | None = None
@@ -123,7 +132,8 @@ class World:
         count = max(1, math.ceil(dt / self.scenario.robot_model.max_substep - 1e-9))
         h = dt / count
         config = self.scenario.robot_model
-        radius, separation = self.robot.wheel_radius, self.robot.wheel_separation
+        radius = self.robot.wheel_radius * config.wheel_radius_scale
+        separation = self.robot.wheel_separation * config.wheel_separation_scale
         for _ in range(count):
             rotation = self.model.advance_wheels(h)
             traction = np.ones(2)
@@ -132,6 +142,8 @@ class World:
                                             1.0)
             ground = rotation * radius * traction
             t_next = self.time + h
+            if self._pending:
+                self._release(t_next)
             corners = self._solid_corners(t_next)
             if not np.any(ground) and corners is self._checked_corners:
                 self.model.add_rotation(rotation)    # standing still in an unchanged world
@@ -175,6 +187,31 @@ class World:
             if len(self.trail) > _TRAIL_LIMIT:
                 del self.trail[1:len(self.trail) // 2:2]
 
+    def _release(self, t: float) -> None:
+        """Let every waiting 'stoppable' obstacle whose time has come appear at ``t`` if the
+        robot's footprint is at least stopping_distance(v) from it."""
+        footprint = self.model.footprint(*self._pose)
+        speed = self.model.body_twist()[0]
+        released = False
+        for index, original in list(self._pending.items()):
+            if t < original.appear_at - 1e-12:
+                continue
+            corners = rect_corners(*original.rect_at(original.appear_at))[None]
+            if float(convex_distance(footprint, corners).min()) < stopping_distance(speed):
+                continue
+            del self._pending[index]
+            obstacles = list(self.obstacles)
+            obstacles[index] = dataclasses.replace(original, appear_at=t)
+            self.obstacles = tuple(obstacles)
+            released = True
+        if released:
+            self._cache_key = None
+
+    @property
+    def obstacle_appearances(self) -> tuple[float | None, ...]:
+        """Time (s) each obstacle appeared, in scenario order; None if it has not yet."""
+        return tuple(None if not o.active(self.time) else o.appear_at for o in self.obstacles)
+
     # ----------------------------------------------------------------------------- sensors
     def sonar_poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """World poses (x, y, yaw) of the left and right sonar."""
@@ -183,12 +220,18 @@ class World:
                 sonar_model.sonar_pose(self._pose, cfg.right_mount))
 
     def true_sonar_ranges(self) -> tuple[float, float]:
-        """Noise-free distances (m) to the nearest surface in each cone (inf if none)."""
+        """Noise-free distances (m) to the nearest echoing surface in each cone (inf if none)."""
         corners = self._solid_corners(self.time)
         seg_a = corners.reshape(-1, 2)
         seg_b = np.roll(corners, -1, axis=1).reshape(-1, 2)
-        fov = self.scenario.sonar.field_of_view
+        cfg = self.scenario.sonar
         left, right = self.sonar_poses()
+        if cfg.filters_echoes:
+            heights = np.repeat([o.height for o, _ in self.active_obstacles()]
+                                + [self.scenario.arena.wall_height] * len(self._wall_rects), 4)
+            return (sonar_model.filtered_range(left, seg_a, seg_b, heights, cfg),
+                    sonar_model.filtered_range(right, seg_a, seg_b, heights, cfg))
+        fov = cfg.field_of_view
         return (sonar_model.true_range(left, seg_a, seg_b, fov),
                 sonar_model.true_range(right, seg_a, seg_b, fov))
 
@@ -196,6 +239,10 @@ class World:
         """One reading of both sonars (m), REP 117: +inf no echo, -inf too close, NaN missed."""
         cfg = self.scenario.sonar
         left, right = self.true_sonar_ranges()
+        if cfg.crosstalk_probability > 0.0:
+            heard = self.rng.uniform(size=2) < cfg.crosstalk_probability
+            nearer = min(left, right)
+            left, right = (nearer if heard[0] else left), (nearer if heard[1] else right)
         readings = (sonar_model.measure(left, cfg, self.rng),
                     sonar_model.measure(right, cfg, self.rng))
         self.last_sonar_ranges = readings
@@ -263,7 +310,7 @@ class World:
             ball_in_view=bool(projection is not None and projection.in_view),
             ball_pixel=pixel, ball_distance=distance, collision=self._in_contact,
             collision_count=self.collision_count, clearance=self._clearance,
-            min_clearance=self.min_clearance)
+            min_clearance=self.min_clearance, obstacle_appearances=self.obstacle_appearances)
 
     def render_topdown(self, size_px: int = 600) -> np.ndarray:
         """A BGR top-down picture: obstacles, robot, sonar cones, camera FOV, ball, trails."""
@@ -274,7 +321,7 @@ class World:
     def active_obstacles(self, t: float | None = None) -> list[tuple[object, tuple]]:
         """(obstacle, rect) for every obstacle that exists at time t (default now)."""
         t = self.time if t is None else t
-        return [(o, o.rect_at(t)) for o in self.scenario.obstacles if o.active(t)]
+        return [(o, o.rect_at(t)) for o in self.obstacles if o.active(t)]
 
     def _make_walls(self) -> list[tuple[float, float, float, float, float]]:
         arena = self.scenario.arena
@@ -287,10 +334,10 @@ class World:
                 (arena.x_min - th / 2, cy, th, ly, 0.0), (cx, arena.y_min - th / 2, lx, th, 0.0)]
 
     def _obstacle_corners(self, t: float) -> np.ndarray:
-        appeared = tuple(o.active(t) for o in self.scenario.obstacles)
+        appeared = tuple(o.active(t) for o in self.obstacles)
         key = appeared if self._static else (t,)
         if key != self._cache_key:
-            rects = [o.rect_at(t) for o, a in zip(self.scenario.obstacles, appeared) if a]
+            rects = [o.rect_at(t) for o, a in zip(self.obstacles, appeared) if a]
             self._cache = np.array([rect_corners(*r) for r in rects]).reshape(-1, 4, 2)
             self._cache_key = key
         return self._cache
