@@ -353,6 +353,7 @@ def replay(args: argparse.Namespace) -> int:
                              real_time_factor=args.real_time_factor)
     else:
         result = suite.run_spec(spec)
+    result['fingerprint'] = run_fingerprint(spec, ros=args.ros)
     print(json.dumps(result, indent=1))
     return 0 if result['success'] else 3
 

@@ -61,3 +61,43 @@ def test_generate_dataset_gives_the_same_rows_for_any_number_of_workers(tmp_path
     a, b = load_dataset(one), load_dataset(two)
     assert a.rows >= 60 and (a.X == b.X).all() and (a.y == b.y).all()
     assert (a.episode == b.episode).all()
+
+
+def test_the_run_cache_serves_only_runs_of_the_same_code_and_model(tmp_path):
+    from follower_core import evaluation_suite as suite
+    from follower_planner import benchmark
+    model = tmp_path / 'model.json'
+    model.write_text('{"weights": 1}')
+    spec = suite.RunSpec('mlp', 'env1', 1, model_path=str(model))
+    cache = tmp_path / 'runs.jsonl'
+    old = {'key': spec.key, 'success': True}                       # a line from before
+    stale = {'key': spec.key, 'success': True, 'fingerprint': 'feedbeefdeadbeef-0'}
+    for line in (old, stale):
+        benchmark._append_cache(cache, line)
+    assert benchmark.cache_key(spec) not in benchmark._read_cache(cache)
+    fresh = dict(old, fingerprint=benchmark.run_fingerprint(spec))
+    benchmark._append_cache(cache, fresh)
+    assert benchmark._read_cache(cache)[benchmark.cache_key(spec)] == fresh
+    # a retrained model (same path, new content) is a new run
+    model.write_text('{"weights": 2}')
+    benchmark._file_hash.cache_clear()
+    assert benchmark.cache_key(spec) not in benchmark._read_cache(cache)
+    # the code fingerprint follows every source file's content
+    code = tmp_path / 'pkg'
+    code.mkdir()
+    (code / 'world.py').write_text('GRAVITY = 9.81\n')
+
+    def digest() -> str:
+        import hashlib
+        h = hashlib.sha256()
+        benchmark._hash_tree(h, code)
+        return h.hexdigest()
+    before = digest()
+    (code / 'world.py').write_text('GRAVITY = 9.82\n')
+    assert digest() != before
+    assert len(benchmark.code_fingerprint()) == 16
+
+
+def test_benchmark_rejects_an_unknown_perturbation():
+    done = run('--perturbation', 'gremlins', '--random', '0', '--shipped', '')
+    assert done.returncode == 1 and 'unknown perturbation' in done.stderr

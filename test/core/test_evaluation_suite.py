@@ -174,3 +174,32 @@ def test_an_obstacle_is_in_the_way_only_inside_the_corridor_ahead():
     assert suite.obstacle_ahead((0.0, 0.0, 0.0), behind, 0.0)[0] == math.inf
     # turned towards it, the side obstacle is in the way
     assert suite.obstacle_ahead((0.0, 0.0, math.atan2(0.7, 0.5)), side, 0.0)[0] < 0.8
+
+
+def test_robustness_summary_reports_success_and_clearance_per_perturbation():
+    rows = []
+    for perturbation, success, clearance in (('', True, 0.2), ('', True, 0.1),
+                                             ('low_obstacles', False, 0.0),
+                                             ('low_obstacles', True, 0.05)):
+        rows.append({'key': f'mlp:env1:1:0.5:{perturbation}', 'perturbation': perturbation,
+                     'success': success, 'collisions': 0 if success else 1,
+                     'min_clearance': clearance, 'final_distance': 0.45,
+                     'following_distance_target': 0.44, 'time_out_of_view': 1.0})
+    summary = suite.robustness_summary(rows)
+    assert list(summary) == ['none', 'low_obstacles']
+    assert summary['none']['success'] == 2 and summary['none']['clearance_mean'] == \
+        pytest.approx(0.15)
+    low = summary['low_obstacles']
+    assert low['success'] == 1 and low['runs_with_collision'] == 1 and low['min_clearance'] == 0
+    assert low['failures'] == ['mlp:env1:1:0.5:low_obstacles']
+    assert '| low_obstacles | obstacles 6 cm tall, sonars at 8 cm | 1/2 (50 %) | 1 |' in \
+        suite.robustness_table(summary)
+
+
+def test_a_perturbed_run_has_its_own_key_and_world_and_the_designed_distance():
+    spec = suite.RunSpec('mlp', 'env1', 1, model_path=MODEL, perturbation='camera_high')
+    assert spec.key == 'mlp:env1:1:0.5:camera_high'
+    assert suite.spec_scenario(spec).camera.mount_z == pytest.approx(0.13)
+    from follower_planner.benchmark import parse_key
+    assert parse_key(spec.key, {'mlp': MODEL}) == spec
+    assert parse_key('mlp:random:90001:1:0.5:person', {}).perturbation == 'person'
