@@ -38,9 +38,13 @@ from follower_core import evaluation_suite as suite
 
 PACKAGE = 'follower_planner'
 RESULTS = Path('bench') / 'results'
-# The ROS subset: every shipped scenario (world seed 1) and the first reserved random scenario.
+# The ROS subset: every shipped scenario (world seed 1) and the first 7 reserved random ones.
 ROS_SUBSET = tuple(f'{name}:1' for name in suite.SHIPPED_SCENARIOS) + tuple(
-    f'random:{seed}:1' for seed in suite.reserved_random_seeds(1))
+    f'random:{seed}:1' for seed in suite.reserved_random_seeds(7))
+# A ROS run whose detector processed fewer frames than this fraction of the camera's 15 fps
+# (frames dropped on a loaded machine: best-effort QoS) is flagged 'starved' in the comparison.
+STARVED_FRACTION = 0.5
+CAMERA_FPS = 15.0
 PERIODS = (0.5, 0.2, 0.07)      # s; 0.07 s: every camera frame (15 fps = 0.067 s, 10 ms grid)
 
 
@@ -273,9 +277,12 @@ def run_ros(spec: suite.RunSpec, work: Path, *, domain_id: int, real_time_factor
         path_length=float(summary['path_length']), theta=truth[:, 3])
     result: dict[str, Any] = {'key': spec.key, 'policy': spec.policy, 'scenario': spec.scenario,
                               'world_seed': spec.world_seed, 'time_step': spec.time_step,
-                              'runner': 'ros_graph', 'wall_seconds': wall}
+                              'runner': 'ros_graph', 'wall_seconds': wall,
+                              # detections per simulated second (the camera gives 15 frames)
+                              'detection_rate': len(detections) / duration if duration else 0.0}
     result.update(suite.metrics(trace, suite.designed_following_distance(scenario)))
-    result.update(suite.rule_reaction(scenario, trace, summary.get('obstacle_appearances', ())))
+    result.update(suite.rule_reaction(scenario, trace,
+                                      summary.get('obstacle_appearances', ())))
     if keep_topics:
         result['topics'] = {
             'truth': truth.tolist(),
@@ -426,21 +433,33 @@ def compare(closed: list[dict[str, Any]], ros: list[dict[str, Any]]) -> dict[str
                      'path_length_closed_loop': c['path_length'],
                      'path_length_ros': r['path_length'],
                      'reaction_rule_closed_loop': c.get('reaction_time_rule'),
-                     'reaction_rule_ros': r.get('reaction_time_rule')})
+                     'reaction_rule_ros': r.get('reaction_time_rule'),
+                     'longest_out_of_view_closed_loop': c['longest_out_of_view'],
+                     'longest_out_of_view_ros': r['longest_out_of_view'],
+                     'detection_rate_ros': r.get('detection_rate'),
+                     'starved': r.get('detection_rate', CAMERA_FPS)
+                     < STARVED_FRACTION * CAMERA_FPS})
     agree = sum(row['success_closed_loop'] == row['success_ros'] for row in rows)
     return {'runs': len(rows), 'success_agreement': agree,
-            'agreement_rate': agree / len(rows) if rows else None, 'rows': rows}
+            'agreement_rate': agree / len(rows) if rows else None,
+            'starved_runs': sum(row['starved'] for row in rows),
+            'errors': [r['key'] for r in ros if 'error' in r], 'rows': rows}
 
 
 def comparison_table(comparison: dict[str, Any]) -> str:
     lines = ['| run | success loop / ROS | min clearance loop / ROS (m) | final distance loop / '
-             'ROS (m) | path loop / ROS (m) |', '|---|---|---|---|---|']
+             'ROS (m) | path loop / ROS (m) | longest out of view loop / ROS (s) | ROS detections '
+             '/ s |', '|---|---|---|---|---|---|---|']
     for row in comparison['rows']:
         lines.append(f"| {row['key']} | {row['success_closed_loop']} / {row['success_ros']} "
                      f"| {row['min_clearance_closed_loop']:.3f} / {row['min_clearance_ros']:.3f} "
                      f"| {row['final_distance_closed_loop']:.3f} / "
                      f"{row['final_distance_ros']:.3f} "
-                     f"| {row['path_length_closed_loop']:.2f} / {row['path_length_ros']:.2f} |")
+                     f"| {row['path_length_closed_loop']:.2f} / {row['path_length_ros']:.2f} "
+                     f"| {row['longest_out_of_view_closed_loop']:.1f} / "
+                     f"{row['longest_out_of_view_ros']:.1f} "
+                     f"| {row['detection_rate_ros'] or 0.0:.1f}"
+                     f"{' (starved)' if row['starved'] else ''} |")
     return '\n'.join(lines)
 
 
