@@ -68,10 +68,11 @@ def random_scenario(seed: int, n_obstacles: int = 3, ball_speed: float = 0.15,
             appear_rule='stoppable' if sudden else 'time',
             name=f'obstacle{len(obstacles)}')
         trial = dataclasses.replace(base, obstacles=tuple(obstacles) + (candidate,))
+        # nothing overlaps a sudden obstacle (a box cannot appear inside another)
+        blocking = [o for o in obstacles if sudden or o.appear_at > 0]
         if ball_path_clearance(trial) < margin or robot_start_clearance(trial) < 0.3 or \
                 outside_world(trial) is not None or not ball_in_view_at_start(trial) or \
-                not free_corridor(trial) or _overlaps(candidate, [o for o in obstacles
-                                                              if sudden or o.appear_at > 0]):
+                not free_corridor(trial) or _overlaps(candidate, blocking):
             continue
         obstacles.append(candidate)
     return dataclasses.replace(base, obstacles=tuple(obstacles), duration=float(duration),
