@@ -12,6 +12,7 @@
     max_correction_omega: 8.0   # rad/s, limit of |u_omega|
     max_integral_v: 0.5         # m/s, limit of |ki_v * integral(e_v)| (anti-windup clamp)
     max_integral_omega: 2.0     # rad/s, limit of |ki_omega * integral(e_omega)|
+    reference_time_constant: 0.12  # s, the integral acts on (reference model - measured); 0 = eq. 5's error
     control_rate: 50.0          # Hz, timer rate of eqs. 5-9
     cmd_vel_timeout: 1.25       # s without cmd_vel -> desired zero (2.5 planner time steps)
     odom_timeout: 0.5           # s without odom -> zero wheel command (do not drive blind)

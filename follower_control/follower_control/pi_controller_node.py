@@ -45,7 +45,8 @@ TABLE = merge(pi.PI_TABLE, select(ROBOT_TABLE, ROBOT_ROWS))
 # Rows a change of which rebuilds the VelocityPIController.
 CONTROLLER_ROWS = frozenset({'kp_v', 'ki_v', 'kp_omega', 'ki_omega', 'max_correction_v',
                              'max_correction_omega', 'max_integral_v', 'max_integral_omega',
-                             'max_linear_speed', 'max_angular_speed'})
+                             'reference_time_constant', 'max_linear_speed',
+                             'max_angular_speed'})
 LEFT_JOINT, RIGHT_JOINT = 'left_wheel_joint', 'right_wheel_joint'
 ODOM_FAULT = 'implausible odometry'
 
@@ -55,7 +56,8 @@ def build_controller(values: Mapping[str, Any]) -> pi.VelocityPIController:
     return pi.VelocityPIController(
         values['kp_v'], values['ki_v'], values['kp_omega'], values['ki_omega'],
         values['max_linear_speed'], values['max_angular_speed'], values['max_correction_v'],
-        values['max_correction_omega'], values['max_integral_v'], values['max_integral_omega'])
+        values['max_correction_omega'], values['max_integral_v'], values['max_integral_omega'],
+        values['reference_time_constant'])
 
 
 def _finite(*values: float) -> bool:

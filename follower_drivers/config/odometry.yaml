@@ -8,7 +8,12 @@
     right_joint_name: right_wheel_joint  # JointState name of the right wheel
     odom_frame_id: odom           # REP 105
     base_frame_id: base_link    # child_frame_id of odom (REP 105)
-    # A longer window smooths the twist but lags it: measured in docs/control.md, a window of
+    # observer: the motor-model observer on ticks and wheel/command (docs/control.md);
+    # ticks: tick differences over velocity_rolling_window_size intervals
+    speed_estimate: observer  # observer or ticks
+    motor_time_constant: 0.06  # s, the wheels' lag behind their command (observer's model)
+    wheel_command_timeout: 0.5  # s, an older wheel/command counts as zero (motor_driver command_timeout)
+    # ticks only: a longer window smooths the twist but lags it: measured in docs/control.md, a window of
     # 5 made the shipped planner brush the glass pane in 2 of 5 runs; keep 1 with these encoders.
     velocity_rolling_window_size: 1  # encoder intervals the twist is averaged over, 1..100 (1 = per message)
     # variances of x, y, z (m^2), roll, pitch, yaw (rad^2); z/roll/pitch are not observed

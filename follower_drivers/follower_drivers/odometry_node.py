@@ -6,6 +6,14 @@ follower_core.odometry.EncoderOdometry using dt from consecutive header stamps, 
 odom (frame ``odom``, child ``base_link``, REP 105) with the measured twist. Topic names are
 relative (the node runs under a namespace).
 
+The twist is ``speed_estimate``: by default the motor-model observer
+(follower_core.speed_estimate), which also needs the wheel speed commands: the node subscribes
+wheel/command (the pi_controller's JointState velocities, rad/s) and holds the latest one; a
+command older than ``wheel_command_timeout`` counts as zero, as the motor_driver stops the
+motors then; a malformed one is skipped (logged). Before the first command the twist is the
+tick difference. ``speed_estimate: ticks`` is the per-interval tick difference (averaged over
+``velocity_rolling_window_size``).
+
 Bad feedback never reaches odom:
 - malformed messages (missing joints, non-finite or fractional counters) are logged
   (throttled) and skipped;
@@ -56,19 +64,24 @@ class OdometryNode(Node):
             p['wheel_radius'], p['wheel_separation'], p['ticks_per_revolution'],
             p['encoder_counter_bits'], p['velocity_rolling_window_size'],
             max_wheel_speed=p['max_wheel_speed'],
-            plausibility_margin=p['tick_plausibility_margin'])
+            plausibility_margin=p['tick_plausibility_margin'],
+            speed_estimate=p['speed_estimate'], motor_time_constant=p['motor_time_constant'])
+        self.last_command_time: Time | None = None
+        self.command_stale = False
         self.last_stamp: Time | None = None
         self.fault: str | None = None            # set during an episode of implausible ticks
         self.rejected = 0                        # rejected readings since the start
         self.encoder_subscription = self.create_subscription(
             JointState, 'wheel/encoders', self._on_encoders, SENSOR_QOS)
+        self.command_subscription = self.create_subscription(
+            JointState, 'wheel/command', self._on_command, COMMAND_QOS)
         self.odom_publisher = self.create_publisher(Odometry, 'odom', COMMAND_QOS)
         self.diagnostics_publisher = self.create_publisher(DiagnosticArray, 'diagnostics',
                                                            COMMAND_QOS)
         self.get_logger().info(
             f"odometry: R {p['wheel_radius']:g} m, L {p['wheel_separation']:g} m, "
             f"N {p['ticks_per_revolution']} ticks/rev, "
-            f"{p['encoder_counter_bits']}-bit counters")
+            f"{p['encoder_counter_bits']}-bit counters, twist: {p['speed_estimate']}")
 
     def _apply(self, values: dict[str, Any], changed: set[str]) -> None:
         """Live changes: the window is resized, the plausibility limits are replaced."""
@@ -76,6 +89,32 @@ class OdometryNode(Node):
             self.odometry.set_velocity_window(values['velocity_rolling_window_size'])
         self.odometry.max_wheel_speed = values['max_wheel_speed']
         self.odometry.plausibility_margin = values['tick_plausibility_margin']
+        if changed & {'speed_estimate', 'motor_time_constant'}:
+            self.odometry.set_speed_estimate(values['speed_estimate'],
+                                             values['motor_time_constant'])
+            self.last_command_time = None        # the observer waits for the next command
+
+    def _on_command(self, message: JointState) -> None:
+        p = self.params
+        try:
+            left, right = wheel_values(message.name, message.velocity, p['left_joint_name'],
+                                       p['right_joint_name'], 'velocity')
+            self.odometry.set_wheel_command(left, right)
+        except (TypeError, ValueError) as exc:
+            self.get_logger().warning(f'bad wheel/command message skipped: {exc}',
+                                      throttle_duration_sec=2.0)
+            return
+        self.last_command_time = self.get_clock().now()
+        self.command_stale = False
+
+    def _check_command_age(self) -> None:
+        """A wheel/command older than wheel_command_timeout is zero (the motors stopped)."""
+        if self.last_command_time is None or self.command_stale:
+            return
+        age = (self.get_clock().now() - self.last_command_time).nanoseconds * 1e-9
+        if age > self.params['wheel_command_timeout']:
+            self.odometry.set_wheel_command(0.0, 0.0)
+            self.command_stale = True
 
     def _on_encoders(self, message: JointState) -> None:
         p = self.params
@@ -95,6 +134,7 @@ class OdometryNode(Node):
             return
         dt = float('nan') if self.last_stamp is None else \
             (stamp - self.last_stamp).nanoseconds * 1e-9
+        self._check_command_age()
         try:
             state = self.odometry.update(left, right, dt)
         except (TypeError, ValueError) as exc:

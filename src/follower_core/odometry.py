@@ -21,11 +21,23 @@ y += D_c sin(a_old + da / 2) (used below a tiny |da| where the arc form loses pr
 is exact for every piecewise-constant wheel speed, where eq. 19 has an error per step of order
 D_c * da / 2.
 
-The twist is distance over time. Per update it is quantised to one tick per interval (with
-N = 192 and a 50 Hz encoder rate, 0.053 m/s and 0.54 rad/s), so ``velocity_window`` can average
-it over the last k intervals: v = sum(D_c) / sum(dt), as diff_drive_controller's
-``velocity_rolling_window_size`` does (that one averages the per-step velocities; the ratio of
-sums is the same for equal dt and weights short intervals correctly otherwise).
+The twist (``speed_estimate``):
+
+* ``'observer'`` (the default): each wheel's speed from the motor-model observer of
+  :mod:`follower_core.speed_estimate`, which predicts the wheel from its speed *command*
+  (:meth:`EncoderOdometry.set_wheel_command`, the pi_controller's wheel/command) through the
+  motor's first-order lag and corrects it with the counter, then eqs. 10-11. It has neither the
+  quantisation noise of tick differences nor the delay of averaging them, which is what lets
+  the PI loop of eqs. 5-9 meet the paper's step response (bench/bench_pi_step.py). Until the
+  first command is given the twist is the tick difference below (the robot is at rest then);
+  the ROS-free callers that never give one keep exactly that.
+* ``'ticks'``: distance over time. Per update it is quantised to one tick per interval (with
+  N = 192 and a 50 Hz encoder rate, 0.053 m/s and 0.54 rad/s), so ``velocity_window`` can
+  average it over the last k intervals: v = sum(D_c) / sum(dt), as diff_drive_controller's
+  ``velocity_rolling_window_size`` does (that one averages the per-step velocities; the ratio
+  of sums is the same for equal dt and weights short intervals correctly otherwise).
+
+The pose is integrated from the ticks in both cases (eqs. 15-21).
 
 Plausibility (given ``max_wheel_speed``): a wheel cannot turn more than
 ``margin x max_wheel_speed x dt`` in dt seconds, i.e. ``margin x max_wheel_speed x dt x N / 2 pi``
@@ -53,6 +65,10 @@ _SMALL_ANGLE = 1e-6
 UNOBSERVED_VARIANCE = 1e6
 DEFAULT_TICK_PLAUSIBILITY_MARGIN = 1.5
 TICK_SLACK = 1          # ticks: a reading is quantised to one tick either way
+SPEED_ESTIMATES = ('observer', 'ticks')
+DEFAULT_SPEED_ESTIMATE = 'observer'
+DEFAULT_MOTOR_TIME_CONSTANT = 0.06      # s, the wheels' lag (the simulator's motors)
+DEFAULT_WHEEL_COMMAND_TIMEOUT = 0.5     # s, the motor_driver's command_timeout
 
 # The odometry node's own parameters; every row is live (read where it is used, the velocity
 # window resized at once).
@@ -62,9 +78,20 @@ ODOMETRY_TABLE: Table = table(
     Param('right_joint_name', 'right_wheel_joint', 'JointState name of the right wheel'),
     Param('odom_frame_id', 'odom', 'header.frame_id of odom (REP 105)'),
     Param('base_frame_id', 'base_link', 'child_frame_id of odom, the robot body (REP 105)'),
+    Param('speed_estimate', DEFAULT_SPEED_ESTIMATE,
+          'twist of odom: observer (motor-model observer on the ticks and wheel/command; '
+          'no quantisation noise, no averaging delay) or ticks (tick differences over '
+          'velocity_rolling_window_size intervals); a change restarts the estimate',
+          choices=SPEED_ESTIMATES),
+    Param('motor_time_constant', DEFAULT_MOTOR_TIME_CONSTANT,
+          "observer: the wheels' first-order lag behind their speed command (measure it: "
+          'docs/control.md); a change restarts the estimate', unit='s', low=0.0, high=2.0),
+    Param('wheel_command_timeout', DEFAULT_WHEEL_COMMAND_TIMEOUT,
+          'observer: a wheel/command older than this counts as zero (the motor_driver has '
+          'stopped the motors by then: its command_timeout)', unit='s', low=0.01, high=10.0),
     Param('velocity_rolling_window_size', 1,
-          'encoder intervals the twist is averaged over (1 = per message)', unit='intervals',
-          low=1, high=100),
+          'ticks: encoder intervals the twist is averaged over (1 = per message)',
+          unit='intervals', low=1, high=100),
     Param('pose_covariance_diagonal', [1e-3, 1e-3, UNOBSERVED_VARIANCE, UNOBSERVED_VARIANCE,
                                        UNOBSERVED_VARIANCE, 1e-2],
           'x, y, z, roll, pitch, yaw variances (m^2, rad^2); 1e6 = not measured; the twist '
@@ -131,7 +158,9 @@ class EncoderOdometry:
     def __init__(self, wheel_radius: float, wheel_separation: float,
                  ticks_per_revolution: int, counter_bits: int, velocity_window: int = 1,
                  max_wheel_speed: float | None = None,
-                 plausibility_margin: float = DEFAULT_TICK_PLAUSIBILITY_MARGIN) -> None:
+                 plausibility_margin: float = DEFAULT_TICK_PLAUSIBILITY_MARGIN,
+                 speed_estimate: str = DEFAULT_SPEED_ESTIMATE,
+                 motor_time_constant: float = DEFAULT_MOTOR_TIME_CONSTANT) -> None:
         for name, value in (('wheel_radius', wheel_radius),
                             ('wheel_separation', wheel_separation)):
             if not (math.isfinite(value) and value > 0.0):
@@ -164,6 +193,45 @@ class EncoderOdometry:
         self._window: collections.deque[tuple[float, float, float]] = collections.deque(
             maxlen=int(velocity_window))
         self._state = OdometryState(0.0, 0.0, 0.0, 0.0, 0.0)
+        self.wheel_radius = float(wheel_radius)
+        self.motor_time_constant = DEFAULT_MOTOR_TIME_CONSTANT
+        self._wheel_command: tuple[float, float] | None = None
+        self.set_speed_estimate(speed_estimate, motor_time_constant)
+
+    def set_speed_estimate(self, kind: str, motor_time_constant: float | None = None) -> None:
+        """Choose the twist estimate ('observer' or 'ticks', see the module docstring) and the
+        observer's motor lag; the estimate restarts from the next reading."""
+        if kind not in SPEED_ESTIMATES:
+            raise ValueError(f'speed_estimate must be one of {", ".join(SPEED_ESTIMATES)}, '
+                             f'got {kind!r}')
+        tau = self.motor_time_constant if motor_time_constant is None \
+            else motor_time_constant
+        if not (math.isfinite(tau) and tau >= 0.0):
+            raise ValueError(f'motor_time_constant must be finite and >= 0, got {tau!r}')
+        # Imported here: speed_estimate uses tick_delta of this module.
+        from follower_core.speed_estimate import EncoderSpeedObserver
+        self.speed_estimate = kind
+        self.motor_time_constant = float(tau)
+        self._observer = EncoderSpeedObserver(
+            self.wheel_radius, self.wheel_separation, self.ticks_per_revolution,
+            self.counter_bits, tau=self.motor_time_constant) if kind == 'observer' else None
+        self._observer_primed = False
+
+    def set_wheel_command(self, left: float, right: float) -> None:
+        """The wheel speed commands (rad/s, eq. 14) held from now on: the observer's input.
+
+        Non-finite values raise ValueError (the caller treats the command as missing).
+        """
+        if not (math.isfinite(left) and math.isfinite(right)):
+            raise ValueError(f'wheel command must be finite, got ({left!r}, {right!r})')
+        limit = self.max_wheel_speed if self.max_wheel_speed is not None else math.inf
+        self._wheel_command = (min(max(float(left), -limit), limit),
+                               min(max(float(right), -limit), limit))
+
+    @property
+    def observing(self) -> bool:
+        """True when the twist comes from the observer (chosen, and a command was given)."""
+        return self._observer is not None and self._wheel_command is not None
 
     @property
     def state(self) -> OdometryState:
@@ -201,6 +269,7 @@ class EncoderOdometry:
             if not math.isfinite(value):
                 raise ValueError(f'reset {name} must be finite, got {value!r}')
         self._window.clear()
+        self._observer_primed = False
         self._state = OdometryState(float(x), float(y), wrap_angle(float(theta)), 0.0, 0.0)
 
     def update(self, left_ticks: float, right_ticks: float, dt: float) -> OdometryState:
@@ -218,6 +287,7 @@ class EncoderOdometry:
         self.last_fault = None
         if self._last_ticks is None:
             self._last_ticks = ticks
+            self._observe(ticks, math.nan)
             return self._state
         steps = (tick_delta(ticks[0], self._last_ticks[0], self.counter_bits),
                  tick_delta(ticks[1], self._last_ticks[1], self.counter_bits))
@@ -230,6 +300,8 @@ class EncoderOdometry:
                     f'implausible encoder step (left {steps[0]:+d}, right {steps[1]:+d} ticks '
                     f'in dt={dt:g} s; at most {limit:.1f} at {self.plausibility_margin:g} x '
                     f'max_wheel_speed {self.max_wheel_speed:g} rad/s): not integrated')
+                self._observer_primed = False     # the observer restarts from this reading
+                self._observe(ticks, math.nan)
                 return self._state
         d_left = self.metres_per_tick * steps[0]                           # eq. 16
         d_right = self.metres_per_tick * steps[1]                          # eq. 17
@@ -251,5 +323,27 @@ class EncoderOdometry:
             omega = sum(sample[1] for sample in self._window) / window_time
         else:
             v, omega = old.v, old.omega
+        observed = self._observe(ticks, dt)
+        if observed is not None:
+            v, omega = observed
         self._state = OdometryState(x, y, wrap_angle(old.theta + d_theta), v, omega)
         return self._state
+
+    def _observe(self, ticks: tuple[int, int], dt: float) -> tuple[float, float] | None:
+        """Feed the observer (when chosen and commanded); its (v, omega) or None."""
+        if self._observer is None or self._wheel_command is None:
+            self._observer_primed = False
+            return None
+        if not self._observer_primed:
+            # Start from the tick-difference twist of this interval (or rest): no jump.
+            self._observer.reset()
+            self._observer.update(*ticks, *self._wheel_command, math.nan)
+            r = self.wheel_radius
+            v, omega = self._state.v, self._state.omega
+            self._observer.left.speed = (v - omega * self.wheel_separation / 2.0) / r
+            self._observer.right.speed = (v + omega * self.wheel_separation / 2.0) / r
+            self._observer_primed = True
+            return None
+        if not (math.isfinite(dt) and dt > 0.0):
+            return None
+        return self._observer.update(*ticks, *self._wheel_command, dt)

@@ -35,6 +35,7 @@ DEFAULT_MAX_CORRECTION_V = 2.0        # m/s, |u_v| limit
 DEFAULT_MAX_CORRECTION_OMEGA = 8.0    # rad/s, |u_omega| limit
 DEFAULT_MAX_INTEGRAL_V = 0.5          # m/s, |ki_v * integral(e_v)| limit
 DEFAULT_MAX_INTEGRAL_OMEGA = 2.0      # rad/s, |ki_omega * integral(e_omega)| limit
+DEFAULT_REFERENCE_TIME_CONSTANT = 0.12  # s, reference model of the integral (2-DOF), see above
 
 
 DEFAULT_PLAUSIBILITY_MARGIN = 1.5    # measured speed beyond margin x limit is a sensor fault
@@ -60,6 +61,9 @@ PI_TABLE: Table = table(
           low=0.001, high=100.0),
     Param('max_integral_omega', DEFAULT_MAX_INTEGRAL_OMEGA,
           'limit of |ki_omega * integral(e_omega)|', unit='rad/s', low=0.001, high=100.0),
+    Param('reference_time_constant', DEFAULT_REFERENCE_TIME_CONSTANT,
+          'lag of the reference model whose error the integrals accumulate (2-DOF PI, no '
+          "overshoot from the integral); 0 = eq. 5's own error", unit='s', low=0.0, high=10.0),
     Param('control_rate', 50.0, 'timer rate of eqs. 5-9 (a change recreates the timer)',
           unit='Hz', low=1.0, high=1000.0),
     Param('cmd_vel_timeout', 1.25, 'no /cmd_vel for this long -> desired zero, integrators '
@@ -141,14 +145,17 @@ class PIController:
             if math.isfinite(value) else 0.0
 
     def compute_command(self, error: float, dt: float, *, output_min: float | None = None,
-                        output_max: float | None = None) -> float:
+                        output_max: float | None = None,
+                        integral_error: float | None = None) -> float:
         """Return u for this error after dt seconds; integrate with the rectangle rule.
 
         output_min/output_max narrow the constructor's limits for this call only (used by
-        VelocityPIController, whose limit on v_c = v_actual + u moves with v_actual). If dt is
-        not a positive finite number the integral is not advanced and the proportional part
-        alone is returned (clamped); a non-finite error returns 0.0 (no correction) and does
-        not integrate.
+        VelocityPIController, whose limit on v_c = v_actual + u moves with v_actual).
+        ``integral_error`` is what the integral accumulates instead of ``error`` (the 2-DOF
+        form: VelocityPIController passes the reference model's error). If dt is not a
+        positive finite number the integral is not advanced and the proportional part alone is
+        returned (clamped); a non-finite error returns 0.0 (no correction) and does not
+        integrate.
         """
         low, high = self.output_min, self.output_max
         if output_min is not None:     # narrowed into the constructor's window, never wider
@@ -161,7 +168,9 @@ class PIController:
         proportional = self.kp * error
         if not (math.isfinite(dt) and dt > 0.0):
             return _clamp(proportional, low, high)
-        candidate = _clamp(self._integral_term + self.ki * error * dt,
+        integrated = error if integral_error is None or not math.isfinite(integral_error) \
+            else integral_error
+        candidate = _clamp(self._integral_term + self.ki * integrated * dt,
                            self.integral_min, self.integral_max)
         unclamped = proportional + candidate
         pushes_high = unclamped > high and candidate > self._integral_term
@@ -184,7 +193,14 @@ class VelocityPIController:
                  max_correction_v: float = DEFAULT_MAX_CORRECTION_V,
                  max_correction_omega: float = DEFAULT_MAX_CORRECTION_OMEGA,
                  max_integral_v: float = DEFAULT_MAX_INTEGRAL_V,
-                 max_integral_omega: float = DEFAULT_MAX_INTEGRAL_OMEGA) -> None:
+                 max_integral_omega: float = DEFAULT_MAX_INTEGRAL_OMEGA,
+                 reference_time_constant: float = DEFAULT_REFERENCE_TIME_CONSTANT) -> None:
+        if not (math.isfinite(reference_time_constant) and reference_time_constant >= 0.0):
+            raise ValueError('reference_time_constant must be a finite number >= 0, got '
+                             f'{reference_time_constant!r}')
+        self.reference_time_constant = float(reference_time_constant)
+        # The reference models' outputs (v, omega); None: start from the measurement.
+        self._model: list[float | None] = [None, None]
         for name, value in (('max_linear_speed', max_linear_speed),
                             ('max_angular_speed', max_angular_speed),
                             ('max_correction_v', max_correction_v),
@@ -202,14 +218,39 @@ class VelocityPIController:
                                        max_integral_omega)
 
     def reset(self) -> None:
-        """Reset both integrators."""
+        """Reset both integrators (the reference models restart from the next measurement)."""
         self.v_loop.reset()
         self.omega_loop.reset()
+        self._model = [None, None]
 
     def carry_integrals_from(self, other: 'VelocityPIController') -> None:
-        """Take over another controller's integral terms (a live retune must not jump)."""
+        """Take over another controller's integral terms and reference models (a live
+        retune must not jump)."""
         self.v_loop.set_integral_term(other.v_loop.integral_term)
         self.omega_loop.set_integral_term(other.omega_loop.integral_term)
+        self._model = list(other._model)
+
+    def _loop(self, index: int, loop: PIController, desired: float, actual: float,
+              limit: float, dt: float) -> float:
+        """One loop of eqs. 5/7 and 8/9 with the reference model's integral error."""
+        model = self._model[index]
+        if model is None or not math.isfinite(model):
+            model = actual
+        if self.reference_time_constant > 0.0:
+            if math.isfinite(dt) and dt > 0.0:
+                model += (1.0 - math.exp(-dt / self.reference_time_constant)) \
+                    * (desired - model)
+        else:
+            model = desired                     # T = 0: the paper's eq. 5, integral of e
+        low, high = -limit - actual, limit - actual
+        u = loop.compute_command(desired - actual, dt, output_min=low, output_max=high,
+                                 integral_error=model - actual)
+        # Saturated: the plant cannot follow the model; restart the model from the plant so
+        # that its lead does not wind the integral up after the release.
+        low, high = max(low, loop.output_min), min(high, loop.output_max)
+        saturated = self.reference_time_constant > 0.0 and (u <= low or u >= high)
+        self._model[index] = actual if saturated else model
+        return _clamp(actual + u, -limit, limit)
 
     def update(self, v_desired: float, omega_desired: float, v_actual: float,
                omega_actual: float, dt: float) -> tuple[float, float]:
@@ -224,17 +265,10 @@ class VelocityPIController:
             return 0.0, 0.0
         v_desired = _clamp(v_desired, -self.max_linear_speed, self.max_linear_speed)
         omega_desired = _clamp(omega_desired, -self.max_angular_speed, self.max_angular_speed)
-        u_v = self.v_loop.compute_command(                                       # eq. 5
-            v_desired - v_actual, dt,
-            output_min=-self.max_linear_speed - v_actual,
-            output_max=self.max_linear_speed - v_actual)
-        u_omega = self.omega_loop.compute_command(                               # eq. 7
-            omega_desired - omega_actual, dt,
-            output_min=-self.max_angular_speed - omega_actual,
-            output_max=self.max_angular_speed - omega_actual)
-        v_c = _clamp(v_actual + u_v, -self.max_linear_speed, self.max_linear_speed)   # eq. 8
-        omega_c = _clamp(omega_actual + u_omega, -self.max_angular_speed,
-                         self.max_angular_speed)                                   # eq. 9
+        v_c = self._loop(0, self.v_loop, v_desired, v_actual, self.max_linear_speed,
+                         dt)                                          # eqs. 5 and 8
+        omega_c = self._loop(1, self.omega_loop, omega_desired, omega_actual,
+                             self.max_angular_speed, dt)              # eqs. 7 and 9
         return v_c, omega_c
 
 

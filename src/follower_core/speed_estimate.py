@@ -27,8 +27,8 @@ import math
 from follower_core.odometry import tick_delta
 
 DEFAULT_TAU = 0.06              # s, the simulator's motor_time_constant
-DEFAULT_ANGLE_GAIN = 0.35       # fraction of the angle innovation added to the angle
-DEFAULT_SPEED_GAIN = 4.0        # 1/s: speed correction per rad of angle innovation
+DEFAULT_ANGLE_GAIN = 0.2        # fraction of the angle innovation added to the angle
+DEFAULT_SPEED_GAIN = 1.0        # 1/s: speed correction per rad of angle innovation
 
 
 class WheelSpeedObserver:
