@@ -3,12 +3,18 @@
 Runs the v and omega loops at 50 Hz on
   * the first-order wheel-velocity model (tau 0.06 s, the simulator's default, and 0.1 s), and
   * the simulator's motor model (follower_core.sim.robot_model.DiffDriveModel: lag plus
-    acceleration limit), once measuring the true body twist and once measuring it the way the
-    robot does, from the quantised encoder counters through EncoderOdometry (eqs. 15-21),
-    and from the same counters through the motor-model observer of
-    follower_core.speed_estimate (also with a motor lag the observer's model gets wrong),
+    acceleration limit, quantised encoders), measuring the twist
+      - the way the robot does by default: EncoderOdometry (eqs. 15-21) with its default
+        ``speed_estimate`` (the motor-model observer of follower_core.speed_estimate, fed with
+        the wheel commands as the odometry node is fed with wheel/command),
+      - from tick differences (``speed_estimate: ticks``, window 1 and 5),
+      - with the observer's motor model off (real lag 0.09 s and 0.04 s, model 0.06 s),
+      - with the paper's plain integral of eq. 5 (``reference_time_constant`` 0),
+      - with the true body twist (an ideal sensor),
 prints rise time (10-90 %), settling time (2 %) and overshoot against the paper's 0.254 s /
-0.451 s / none, and saves bench/results/pi_step.json and bench/results/pi_step.png (Figs. 17-18).
+0.451 s / none, checks the floor (the default feedback, worst over several step sizes of
+either sign) and saves bench/results/pi_step.json and bench/results/pi_step.png (Figs. 17-18,
+rise and settling marked).
 
 Usage: python bench/bench_pi_step.py [--v-step 0.5] [--omega-step 2.0] [--duration 1.5]
 """
@@ -31,47 +37,38 @@ sys.path.insert(0, str(ROOT / 'src'))
 
 from follower_core import pi_controller as pi  # noqa: E402
 from follower_core.kinematics import DiffDriveKinematics, limit_wheel_speeds  # noqa: E402
-from follower_core.odometry import EncoderOdometry  # noqa: E402
+from follower_core.odometry import DEFAULT_SPEED_ESTIMATE, EncoderOdometry  # noqa: E402
 from follower_core.robot import RobotParams  # noqa: E402
 
 RESULTS = ROOT / 'bench' / 'results'
 RATE = 50.0
 PAPER = {'rise_time': 0.254, 'settling_time': 0.451, 'overshoot_percent': 0.0}
-OBSERVER = 'encoders, motor-model observer'     # follower_core.speed_estimate
-# The settling band is 2 %: an overshoot inside it is counted, and reported, but it does not
-# keep a response from having settled.
-SHOWN = ('encoders twist', OBSERVER, 'true twist')
+DEFAULT = 'encoders, default speed estimate'      # EncoderOdometry's default (the observer)
+SHOWN = ('encoders, tick differences', DEFAULT, 'true twist')
+# Step sizes over which the floor is checked (worst case), both signs.
+FLOOR_STEPS = {'v': (0.1, 0.2, 0.3, 0.5, 0.8, -0.3), 'omega': (0.5, 1.0, 2.0, 3.0, -2.0)}
 
 
 def sim_model_step(which: str, target: float, duration: float, measure: str,
                    velocity_window: int = 1, motor_tau: float = 0.06,
-                   observer: dict | None = None, gains: dict | None = None
-                   ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Step on the simulator's DiffDriveModel; None (with a note) when it is not importable.
+                   gains: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Step on the simulator's DiffDriveModel; returns (t, true v or omega).
 
-    ``measure`` 'true' feeds the controller the model's body twist, 'encoders' the odometry's
-    twist averaged over ``velocity_window`` encoder intervals (the odometry node's
-    velocity_rolling_window_size), 'observer' the same counters through
-    follower_core.speed_estimate.EncoderSpeedObserver (motor-model observer, ``observer``
-    its keyword arguments) with the wheel commands. ``motor_tau`` is the simulated motor's lag,
-    ``gains`` keyword arguments of VelocityPIController (default: the shipped gains).
+    ``measure`` 'true' feeds the controller the model's body twist, 'default' the twist of
+    EncoderOdometry with its default speed_estimate (given the wheel commands, as the odometry
+    node gets wheel/command), 'ticks' the tick differences averaged over ``velocity_window``
+    encoder intervals. ``motor_tau`` is the simulated motor's lag (the observer's model stays
+    at its default), ``gains`` keyword arguments of VelocityPIController (default: the shipped
+    ones).
     """
-    try:
-        from follower_core.sim.robot_model import DiffDriveModel, RobotModelConfig
-    except ImportError as exc:
-        print(f'note: simulator motor model not importable ({exc}); skipped')
-        return None
+    from follower_core.sim.robot_model import DiffDriveModel, RobotModelConfig
     robot = RobotParams()
-    from follower_core.speed_estimate import EncoderSpeedObserver
     model = DiffDriveModel(robot, RobotModelConfig(motor_time_constant=motor_tau))
-    estimator = EncoderSpeedObserver(robot.wheel_radius, robot.wheel_separation,
-                                     robot.ticks_per_revolution, robot.encoder_counter_bits,
-                                     **(observer or {}))
-    estimator.update(*model.encoder_ticks(), 0.0, 0.0, 0.0)
     kinematics = DiffDriveKinematics(robot.wheel_radius, robot.wheel_separation)
     odometry = EncoderOdometry(robot.wheel_radius, robot.wheel_separation,
                                robot.ticks_per_revolution, robot.encoder_counter_bits,
-                               velocity_window)
+                               velocity_window, max_wheel_speed=robot.max_wheel_speed,
+                               **({'speed_estimate': 'ticks'} if measure == 'ticks' else {}))
     odometry.update(*model.encoder_ticks(), 0.0)
     controller = pi.VelocityPIController(max_linear_speed=robot.max_linear_speed,
                                          max_angular_speed=robot.max_angular_speed,
@@ -90,16 +87,23 @@ def sim_model_step(which: str, target: float, duration: float, measure: str,
         wheels = limit_wheel_speeds(*kinematics.wheel_speeds(v_c, omega_c),
                                     robot.max_wheel_speed)
         model.set_command(*wheels)
+        odometry.set_wheel_command(*wheels)              # the odometry node's wheel/command
         for _ in range(4):                               # the simulator's 5 ms sub-steps
             model.add_rotation(model.advance_wheels(dt / 4))
-        ticks = model.encoder_ticks()
-        state = odometry.update(*ticks, dt)
-        estimate = estimator.update(*ticks, *wheels, dt)
+        state = odometry.update(*model.encoder_ticks(), dt)
         true_twist = model.body_twist()
-        measured = {'true': true_twist, 'encoders': (state.v, state.omega),
-                    'observer': estimate}[measure]
+        measured = true_twist if measure == 'true' else (state.v, state.omega)
         truth[k + 1] = true_twist[index]
     return times, truth
+
+
+def metrics_of(t: np.ndarray, y: np.ndarray, target: float) -> dict:
+    """step_metrics as a dict, with the samples."""
+    metrics = pi.step_metrics(t, y, target)
+    return {'target': target, 'rise_time': metrics.rise_time,
+            'settling_time': metrics.settling_time,
+            'overshoot_percent': metrics.overshoot_percent,
+            'steady_state_error': metrics.steady_state_error, 't': t.tolist(), 'y': y.tolist()}
 
 
 def run(v_step: float, omega_step: float, duration: float) -> dict:
@@ -110,25 +114,39 @@ def run(v_step: float, omega_step: float, duration: float) -> dict:
             t, y = pi.simulate_velocity_step(target, tau, duration=duration, rate=RATE,
                                              which=which)
             cases[f'{which} first-order tau={tau:g}s'] = (t, y, target)
-        for measure, window, motor_tau, label in (
-                ('true', 1, 0.06, 'true twist'),
-                ('encoders', 1, 0.06, 'encoders twist'),
-                ('encoders', 5, 0.06, 'encoders twist, window 5'),
-                ('observer', 1, 0.06, OBSERVER),
-                ('observer', 1, 0.09, OBSERVER + ', motor tau 0.09 s (model 0.06 s)'),
-                ('observer', 1, 0.04, OBSERVER + ', motor tau 0.04 s (model 0.06 s)')):
-            response = sim_model_step(which, target, duration, measure, window, motor_tau)
-            if response is not None:
-                cases[f'{which} sim motor, {label}'] = (*response, target)
-    results = {}
-    for name, (t, y, target) in cases.items():
-        metrics = pi.step_metrics(t, y, target)
-        results[name] = {'target': target, 'rise_time': metrics.rise_time,
-                         'settling_time': metrics.settling_time,
-                         'overshoot_percent': metrics.overshoot_percent,
-                         'steady_state_error': metrics.steady_state_error,
-                         't': t.tolist(), 'y': y.tolist()}
-    return results
+        for measure, window, motor_tau, gains, label in (
+                ('true', 1, 0.06, None, 'true twist'),
+                ('default', 1, 0.06, None, DEFAULT),
+                ('ticks', 1, 0.06, None, 'encoders, tick differences'),
+                ('ticks', 5, 0.06, None, 'encoders, tick differences, window 5'),
+                ('default', 1, 0.09, None, DEFAULT + ', motor tau 0.09 s (model 0.06 s)'),
+                ('default', 1, 0.04, None, DEFAULT + ', motor tau 0.04 s (model 0.06 s)'),
+                ('default', 1, 0.06, {'reference_time_constant': 0.0},
+                 DEFAULT + ", eq. 5's plain integral")):
+            response = sim_model_step(which, target, duration, measure, window, motor_tau,
+                                      gains)
+            cases[f'{which} sim motor, {label}'] = (*response, target)
+    return {name: metrics_of(t, y, target) for name, (t, y, target) in cases.items()}
+
+
+def floor_check(duration: float) -> dict:
+    """The floor with the default feedback: worst rise, settling, overshoot over FLOOR_STEPS."""
+    floors = {}
+    for which, targets in FLOOR_STEPS.items():
+        per_step = {}
+        for target in targets:
+            r = metrics_of(*sim_model_step(which, target, max(duration, 2.0), 'default'),
+                           target)
+            per_step[f'{target:g}'] = {k: r[k] for k in ('rise_time', 'settling_time',
+                                                          'overshoot_percent')}
+        worst = {k: max(m[k] for m in per_step.values())
+                 for k in ('rise_time', 'settling_time', 'overshoot_percent')}
+        floors[which] = {**worst,
+                         'rise_time_ok': worst['rise_time'] <= PAPER['rise_time'],
+                         'settling_time_ok': worst['settling_time'] <= PAPER['settling_time'],
+                         'no_overshoot': worst['overshoot_percent'] == 0.0,
+                         'steps': per_step}
+    return floors
 
 
 def main() -> None:
@@ -140,29 +158,26 @@ def main() -> None:
     results = run(args.v_step, args.omega_step, args.duration)
     gains = {'kp_v': pi.DEFAULT_KP_V, 'ki_v': pi.DEFAULT_KI_V,
              'kp_omega': pi.DEFAULT_KP_OMEGA, 'ki_omega': pi.DEFAULT_KI_OMEGA,
+             'reference_time_constant': pi.DEFAULT_REFERENCE_TIME_CONSTANT,
              'rate_hz': RATE}
     print(f'default gains {gains}; paper: rise {PAPER["rise_time"]} s, settling '
           f'{PAPER["settling_time"]} s, no overshoot')
-    print(f'{"case":42s} {"rise s":>8s} {"settle s":>9s} {"overshoot %":>12s}')
+    print(f'{"case":72s} {"rise s":>8s} {"settle s":>9s} {"overshoot %":>12s}')
     for name, r in results.items():
-        print(f'{name:42s} {r["rise_time"]:8.3f} {r["settling_time"]:9.3f} '
-              f'{r["overshoot_percent"]:12.2f}')
+        print(f'{name:72s} {r["rise_time"]:8.3f} {r["settling_time"]:9.3f} '
+              f'{r["overshoot_percent"]:12.3f}')
+    floors = floor_check(args.duration)
+    for which, f in floors.items():
+        print(f'floor, {which}, default feedback, worst over steps {list(f["steps"])}: rise '
+              f'{f["rise_time"]:.3f} s, settling {f["settling_time"]:.3f} s, overshoot '
+              f'{f["overshoot_percent"]:.3f} %')
     RESULTS.mkdir(parents=True, exist_ok=True)
     summary = {name: {k: v for k, v in r.items() if k not in ('t', 'y')}
                for name, r in results.items()}
     (RESULTS / 'pi_step.json').write_text(json.dumps(
-        {'gains': gains, 'paper': PAPER, 'cases': summary}, indent=2) + '\n', encoding='utf-8')
-
-    floors = {}
-    for which in ('v', 'omega'):
-        r = results[f'{which} sim motor, {OBSERVER}']
-        floors[which] = {'rise_time_ok': r['rise_time'] <= PAPER['rise_time'],
-                         'settling_time_ok': r['settling_time'] <= PAPER['settling_time'],
-                         'overshoot_percent': r['overshoot_percent']}
-    document = json.loads((RESULTS / 'pi_step.json').read_text(encoding='utf-8'))
-    document['floors_with_observer'] = floors
-    (RESULTS / 'pi_step.json').write_text(json.dumps(document, indent=2) + '\n',
-                                          encoding='utf-8')
+        {'gains': gains, 'paper': PAPER, 'default_speed_estimate': DEFAULT_SPEED_ESTIMATE,
+         'cases': summary, 'floors_default_feedback': floors}, indent=2) + '\n',
+        encoding='utf-8')
     figure, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for axis, which, unit, title in ((axes[0], 'v', 'm/s', 'Fig. 17: linear velocity step'),
                                      (axes[1], 'omega', 'rad/s',
@@ -173,14 +188,19 @@ def main() -> None:
             line, = axis.plot(r['t'], r['y'], label=f"{label}: rise {r['rise_time']:.3f} s, "
                               f"settling {r['settling_time']:.3f} s", linewidth=1.2)
             target = r['target']
-            if label == OBSERVER:
-                t, y = np.asarray(r['t']), np.asarray(r['y'])
-                for level in (0.1, 0.9):
-                    k = int(np.argmax(y >= level * target))
-                    axis.plot(t[k], y[k], 'o', color=line.get_color(), markersize=4)
+            if label == DEFAULT:
+                t, y = np.asarray(r['t']), np.asarray(r['y']) / target
+                t10, t90 = (float(np.interp(level, y[:int(np.argmax(y >= 0.95)) + 1],
+                                            t[:int(np.argmax(y >= 0.95)) + 1]))
+                            for level in (0.1, 0.9))
+                axis.axvspan(t10, t90, color=line.get_color(), alpha=0.15,
+                             label=f'default: rise 10-90 % ({r["rise_time"]:.3f} s)')
+                axis.plot([t10, t90], [0.1 * target, 0.9 * target], 'o',
+                          color=line.get_color(), markersize=4)
                 if math.isfinite(r['settling_time']):
                     axis.axvline(r['settling_time'], color=line.get_color(), linestyle=':',
-                                 linewidth=1)
+                                 linewidth=1.2,
+                                 label=f'default: settled (2 %) {r["settling_time"]:.3f} s')
         axis.axhline(target, color='k', linestyle=':', linewidth=0.8, label='desired')
         axis.axhspan(0.98 * target, 1.02 * target, color='k', alpha=0.06, label='2 % band')
         axis.axvline(PAPER['rise_time'], color='grey', linestyle='--', linewidth=0.8,

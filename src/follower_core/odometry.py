@@ -269,7 +269,6 @@ class EncoderOdometry:
             if not math.isfinite(value):
                 raise ValueError(f'reset {name} must be finite, got {value!r}')
         self._window.clear()
-        self._observer_primed = False
         self._state = OdometryState(float(x), float(y), wrap_angle(float(theta)), 0.0, 0.0)
 
     def update(self, left_ticks: float, right_ticks: float, dt: float) -> OdometryState:
@@ -330,14 +329,19 @@ class EncoderOdometry:
         return self._state
 
     def _observe(self, ticks: tuple[int, int], dt: float) -> tuple[float, float] | None:
-        """Feed the observer (when chosen and commanded); its (v, omega) or None."""
-        if self._observer is None or self._wheel_command is None:
-            self._observer_primed = False
+        """Feed the observer (when chosen); its (v, omega) once a command was given, or None.
+
+        The observer runs from the first reading on (with a zero command until the first one
+        arrives: the robot is at rest then), so that it is settled when its twist is first
+        used. (Re)starting it (first reading, a new estimate, a rejected reading) latches the
+        counters at this reading and keeps the last published twist: no jump.
+        """
+        if self._observer is None:
             return None
+        command = self._wheel_command if self._wheel_command is not None else (0.0, 0.0)
         if not self._observer_primed:
-            # Start from the tick-difference twist of this interval (or rest): no jump.
             self._observer.reset()
-            self._observer.update(*ticks, *self._wheel_command, math.nan)
+            self._observer.update(*ticks, *command, math.nan)
             r = self.wheel_radius
             v, omega = self._state.v, self._state.omega
             self._observer.left.speed = (v - omega * self.wheel_separation / 2.0) / r
@@ -346,4 +350,5 @@ class EncoderOdometry:
             return None
         if not (math.isfinite(dt) and dt > 0.0):
             return None
-        return self._observer.update(*ticks, *self._wheel_command, dt)
+        estimate = self._observer.update(*ticks, *command, dt)
+        return estimate if self._wheel_command is not None else None

@@ -257,3 +257,47 @@ def test_velocity_window_can_be_resized():
     assert odometry.state.v == pytest.approx(30 * TICK / 0.04)   # the kept interval + the new
     with pytest.raises(ValueError):
         odometry.set_velocity_window(0)
+
+
+def _wheel_run(odometry, wheel: float, steps: int, command: float | None, start=0.0):
+    """Both wheels at `wheel` rad/s for `steps` intervals of 20 ms; the twists (v) seen."""
+    angle, seen = start, []
+    for _ in range(steps):
+        if command is not None:
+            odometry.set_wheel_command(command, command)
+        angle += wheel * 0.02
+        ticks = math.floor(angle * N / (2 * math.pi))
+        seen.append(odometry.update(ticks, ticks, 0.02).v)
+    return angle, seen
+
+
+def test_with_wheel_commands_the_twist_is_the_observers_without_them_tick_differences():
+    true_v = 3.05 * R                                   # 1.86 ticks per interval
+    quantised = EncoderOdometry(R, L, N, BITS)          # default estimate, never commanded
+    quantised.update(0, 0, 0.02)
+    _, ticks = _wheel_run(quantised, 3.05, 100, None)
+    assert all(abs(v / (TICK / 0.02) - round(v / (TICK / 0.02))) < 1e-9 for v in ticks)
+    assert max(abs(v - true_v) for v in ticks[50:]) > 0.04
+    observed = EncoderOdometry(R, L, N, BITS)
+    observed.update(0, 0, 0.02)
+    _, seen = _wheel_run(observed, 3.05, 100, 3.05)
+    assert observed.observing
+    assert max(abs(v - true_v) for v in seen[50:]) < 0.01
+    chosen = EncoderOdometry(R, L, N, BITS, speed_estimate='ticks')
+    chosen.update(0, 0, 0.02)
+    _, seen = _wheel_run(chosen, 3.05, 100, 3.05)      # commands are ignored by 'ticks'
+    assert seen == ticks and not chosen.observing
+
+
+def test_observer_survives_a_rejected_reading_and_bad_choices_are_refused():
+    odometry = EncoderOdometry(R, L, N, BITS, max_wheel_speed=32.0)
+    odometry.update(0, 0, 0.02)
+    angle, seen = _wheel_run(odometry, 3.05, 60, 3.05)
+    odometry.update(30000, 30000, 0.02)                 # a corrupted reading: rejected
+    assert odometry.last_fault is not None and odometry.state.v == seen[-1]
+    _, after = _wheel_run(odometry, 3.05, 30, 3.05, start=angle + 3.05 * 0.02)
+    assert max(abs(v - 3.05 * R) for v in after) < 0.01   # no jump from the counter reset
+    with pytest.raises(ValueError, match='speed_estimate'):
+        EncoderOdometry(R, L, N, BITS, speed_estimate='kalman')
+    with pytest.raises(ValueError, match='finite'):
+        odometry.set_wheel_command(math.nan, 0.0)

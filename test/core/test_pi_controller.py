@@ -160,3 +160,18 @@ def test_a_retuned_controller_carries_the_integral_on():
     new.carry_integrals_from(old)
     assert old.v_loop.integral_term > 0.0
     assert new.v_loop.integral_term == pytest.approx(old.v_loop.integral_term)
+
+
+def test_the_reference_model_takes_the_overshoot_out_of_the_integral():
+    # Eq. 5's integral of e on a motor that the P term alone already brings to the set-point
+    # must give its error integral back: overshoot. Integrating the reference model's error
+    # instead leaves the P response alone (and still removes a weak motor's offset, above).
+    plain = VelocityPIController(ki_v=0.5, reference_time_constant=0.0)
+    t, y = simulate_velocity_step(0.5, 0.06, duration=3.0, controller=plain)
+    assert step_metrics(t, y, 0.5).overshoot_percent > 1.0
+    two_dof = VelocityPIController(ki_v=0.5)
+    t, y = simulate_velocity_step(0.5, 0.06, duration=3.0, controller=two_dof)
+    metrics = step_metrics(t, y, 0.5)
+    assert metrics.overshoot_percent == 0.0 and metrics.settling_time <= PAPER_SETTLING
+    with pytest.raises(ValueError, match='reference_time_constant'):
+        VelocityPIController(reference_time_constant=-1.0)

@@ -15,42 +15,58 @@ ROBOT = RobotParams()
 DT = 0.02
 
 
-def omega_step(measure: str, motor_tau: float = 0.06) -> tuple[np.ndarray, np.ndarray]:
-    """The omega loop of eqs. 5-9 at 50 Hz on the simulator's motors, 2 rad/s step."""
+def step(which: str, target: float, measure: str, motor_tau: float = 0.06,
+         **gains: float) -> tuple[np.ndarray, np.ndarray]:
+    """A v or omega step of eqs. 5-9 at 50 Hz on the simulator's motors (true response).
+
+    measure 'default': EncoderOdometry as the odometry node runs it by default (its default
+    speed_estimate, given the wheel commands it gets on wheel/command); 'ticks': tick
+    differences.
+    """
     model = DiffDriveModel(ROBOT, RobotModelConfig(motor_time_constant=motor_tau))
     kinematics = DiffDriveKinematics(ROBOT.wheel_radius, ROBOT.wheel_separation)
     odometry = EncoderOdometry(ROBOT.wheel_radius, ROBOT.wheel_separation,
-                               ROBOT.ticks_per_revolution, ROBOT.encoder_counter_bits)
-    observer = EncoderSpeedObserver(ROBOT.wheel_radius, ROBOT.wheel_separation,
-                                    ROBOT.ticks_per_revolution, ROBOT.encoder_counter_bits)
+                               ROBOT.ticks_per_revolution, ROBOT.encoder_counter_bits,
+                               max_wheel_speed=ROBOT.max_wheel_speed,
+                               **({'speed_estimate': 'ticks'} if measure == 'ticks' else {}))
     odometry.update(*model.encoder_ticks(), 0.0)
-    observer.update(*model.encoder_ticks(), 0.0, 0.0, 0.0)
-    controller = VelocityPIController()
+    controller = VelocityPIController(**gains)
     measured = (0.0, 0.0)
+    desired = (target, 0.0) if which == 'v' else (0.0, target)
     t, y = [0.0], [0.0]
-    for k in range(75):
+    for k in range(100):
         wheels = limit_wheel_speeds(*kinematics.wheel_speeds(
-            *controller.update(0.0, 2.0, *measured, DT)), ROBOT.max_wheel_speed)
+            *controller.update(*desired, *measured, DT)), ROBOT.max_wheel_speed)
         model.set_command(*wheels)
+        odometry.set_wheel_command(*wheels)
         for _ in range(4):
             model.add_rotation(model.advance_wheels(DT / 4))
-        ticks = model.encoder_ticks()
-        state = odometry.update(*ticks, DT)
-        estimate = observer.update(*ticks, *wheels, DT)
-        measured = estimate if measure == 'observer' else (state.v, state.omega)
+        state = odometry.update(*model.encoder_ticks(), DT)
+        measured = (state.v, state.omega)
         t.append((k + 1) * DT)
-        y.append(model.body_twist()[1])
+        y.append(model.body_twist()[0 if which == 'v' else 1])
     return np.array(t), np.array(y)
 
 
-def test_observer_brings_the_omega_step_within_the_papers_figures():
-    encoders = step_metrics(*omega_step('encoders'), 2.0)
-    observed = step_metrics(*omega_step('observer'), 2.0)
-    assert encoders.settling_time > 0.451            # today's default feedback
-    assert observed.rise_time <= 0.254 and observed.settling_time <= 0.451
-    assert observed.overshoot_percent < 2.0
-    slow_motor = step_metrics(*omega_step('observer', motor_tau=0.09), 2.0)  # model off by 50 %
-    assert slow_motor.settling_time <= 0.451
+@pytest.mark.parametrize('which, target', [('v', 0.5), ('v', 0.2), ('v', -0.3),
+                                           ('omega', 2.0), ('omega', 1.0), ('omega', -3.0)])
+def test_default_feedback_meets_the_papers_step_response_without_overshoot(which, target):
+    metrics = step_metrics(*step(which, target, 'default'), target)
+    assert metrics.rise_time <= 0.254 and metrics.settling_time <= 0.451
+    assert metrics.overshoot_percent == 0.0
+    assert abs(metrics.steady_state_error) < 0.02 * abs(target)
+
+
+def test_tick_differences_or_the_plain_integral_do_not():
+    ticks = step_metrics(*step('omega', 2.0, 'ticks'), 2.0)
+    assert ticks.settling_time > 0.451 and ticks.overshoot_percent > 1.0
+    plain = step_metrics(*step('omega', 2.0, 'default', reference_time_constant=0.0), 2.0)
+    assert plain.overshoot_percent > 0.2          # eq. 5's integral of e overshoots
+
+
+def test_a_motor_slower_than_the_observers_model_still_meets_the_figures():
+    slow_motor = step_metrics(*step('omega', 2.0, 'default', motor_tau=0.09), 2.0)
+    assert slow_motor.settling_time <= 0.451 and slow_motor.overshoot_percent == 0.0
 
 
 def test_observer_tracks_a_wheel_far_better_than_tick_differences():

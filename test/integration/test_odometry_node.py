@@ -230,3 +230,50 @@ def test_parameters_set_at_run_time_take_effect_or_are_refused(ros: RosHarness) 
     assert not read_only.successful and 'read-only' in read_only.reason.lower()
     (bad,) = ros.set_parameters('/odometry', {'pose_covariance_diagonal': [1.0, 2.0]})
     assert not bad.successful and '6 entries' in bad.reason
+
+
+def _command(left: float, right: float) -> JointState:
+    message = JointState()
+    message.name = ['left_wheel_joint', 'right_wheel_joint']
+    message.velocity = [float(left), float(right)]
+    return message
+
+
+def test_with_wheel_commands_the_twist_is_the_observers_and_the_choice_is_live(
+        ros: RosHarness) -> None:
+    """A wheel at 3.05 rad/s moves 1.86 ticks per 20 ms: tick differences jump between 1 and
+    2 ticks (0.053 and 0.106 m/s), the default observer (fed with wheel/command) stays near
+    the true 0.099 m/s; set to ticks, the quantised twist is back at once."""
+    _, odom, _, encoders = _start(ros)
+    commands = ros.publisher('/wheel/command', JointState)
+    ros.wait_for_subscribers(commands)
+    wheel = 3.05                                   # rad/s, both wheels
+    true_v = wheel * R
+    angle, t = 0.0, 1.0
+    _latch(ros, encoders, odom, t, 0)
+    odom.clear()
+
+    def drive(seconds: float) -> list[Odometry]:
+        nonlocal angle, t
+        start = len(odom)
+        for _ in range(int(round(seconds / 0.02))):
+            commands.publish(_command(wheel, wheel))
+            ros.spin_for(0.002)
+            t += 0.02
+            angle += wheel * 0.02
+            ticks = math.floor(angle * N / (2 * math.pi))
+            _send(ros, encoders, t, ticks, ticks)
+        return odom[start:]
+
+    drive(1.0)                                     # the observer settles
+    observed = [m.twist.twist.linear.x for m in drive(1.0)]
+    assert len(observed) > 20, ros.process_outputs()
+    assert max(abs(v - true_v) for v in observed) < 0.01   # a fifth of one tick's 0.053 m/s
+    (result,) = ros.set_parameters('/odometry', {'speed_estimate': 'ticks'})
+    assert result.successful, result.reason
+    ticked = [m.twist.twist.linear.x for m in drive(1.0)]
+    assert len(ticked) > 20, ros.process_outputs()
+    assert max(abs(v - true_v) for v in ticked) > 0.04     # one tick per interval off
+    assert all(abs(v / (TICK / 0.02) - round(v / (TICK / 0.02))) < 1e-6 for v in ticked)
+    (bad,) = ros.set_parameters('/odometry', {'speed_estimate': 'kalman'})
+    assert not bad.successful and 'observer' in bad.reason
