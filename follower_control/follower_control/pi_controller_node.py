@@ -1,8 +1,9 @@
 """``pi_controller`` node: desired twist + measured twist -> wheel speed commands.
 
 Subscribes cmd_vel (desired v, omega) and odom (measured v, omega); a timer at
-``control_rate`` runs the PI law of eqs. 5-9 (follower_core.pi_controller) with dt from the node
-clock (simulated time works), converts (v_c, omega_c) to wheel speeds by eq. 14
+``control_rate``, and every new cmd_vel at once (no wait for the next tick), runs the PI law of
+eqs. 5-9 (follower_core.pi_controller) with dt from the node clock (simulated time works),
+converts (v_c, omega_c) to wheel speeds by eq. 14
 (follower_core.kinematics) and publishes wheel/command and cmd_vel_controlled. Topic names are
 relative, so the node runs under a namespace (``--ros-args -r __ns:=/robot1``).
 
@@ -115,6 +116,9 @@ class PiControllerNode(Node):
             self.controller.reset()
         self.desired = (v, omega)
         self.last_cmd_time = self.get_clock().now()
+        # React at once, not at the next tick: up to one control period (20 ms) less latency
+        # from the planner's decision to the wheels.
+        self._on_timer(event=True)
 
     def _on_odom(self, message: Odometry) -> None:
         v, omega = message.twist.twist.linear.x, message.twist.twist.angular.z
@@ -138,14 +142,16 @@ class PiControllerNode(Node):
     def _age(self, stamp: Time | None, now: Time) -> float:
         return math.inf if stamp is None else (now - stamp).nanoseconds * 1e-9
 
-    def _on_timer(self) -> None:
+    def _on_timer(self, event: bool = False) -> None:
+        """One control step: every control period, and at once on a new cmd_vel (``event``;
+        then dt may be 0 when no time passed since the last step: no integration)."""
         p = self.params
         now = self.get_clock().now()
         if self.last_tick_time is None:
-            dt = 1.0 / p['control_rate']
+            dt = 0.0 if event else 1.0 / p['control_rate']
         else:
             dt = (now - self.last_tick_time).nanoseconds * 1e-9
-        if dt <= 0.0:
+        if dt < 0.0 or (dt == 0.0 and not event):
             # Simulated time has not advanced (or jumped back): nothing to integrate over.
             if dt < 0.0:
                 self.last_tick_time = now

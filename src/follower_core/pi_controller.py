@@ -153,9 +153,10 @@ class PIController:
         VelocityPIController, whose limit on v_c = v_actual + u moves with v_actual).
         ``integral_error`` is what the integral accumulates instead of ``error`` (the 2-DOF
         form: VelocityPIController passes the reference model's error). If dt is not a
-        positive finite number the integral is not advanced and the proportional part alone is
-        returned (clamped); a non-finite error returns 0.0 (no correction) and does not
-        integrate.
+        positive finite number the integral is not advanced and the proportional part is
+        returned with the integral term so far (clamped; the integral is the controller's
+        state, dropping it would make the output jump); a non-finite error returns 0.0 (no
+        correction) and does not integrate.
         """
         low, high = self.output_min, self.output_max
         if output_min is not None:     # narrowed into the constructor's window, never wider
@@ -167,7 +168,7 @@ class PIController:
             return 0.0
         proportional = self.kp * error
         if not (math.isfinite(dt) and dt > 0.0):
-            return _clamp(proportional, low, high)
+            return _clamp(proportional + self._integral_term, low, high)
         integrated = error if integral_error is None or not math.isfinite(integral_error) \
             else integral_error
         candidate = _clamp(self._integral_term + self.ki * integrated * dt,

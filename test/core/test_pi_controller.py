@@ -82,10 +82,10 @@ def test_eqs_8_9_add_the_correction_to_the_actual_speed():
 
 
 @pytest.mark.parametrize('dt', [0.0, -0.01, math.nan, math.inf])
-def test_bad_dt_gives_proportional_part_and_does_not_integrate(dt):
+def test_bad_dt_does_not_integrate_and_keeps_the_integral_so_far(dt):
     controller = PIController(kp=2.0, ki=5.0)
     controller.compute_command(1.0, 0.1)                 # integral term 0.5
-    assert controller.compute_command(0.25, dt) == pytest.approx(0.5)
+    assert controller.compute_command(0.25, dt) == pytest.approx(0.5 + 0.5)   # P + I, no jump
     assert controller.integral_term == pytest.approx(0.5)
 
 

@@ -152,7 +152,8 @@ def test_gains_and_speed_limits_set_at_run_time_change_the_command(ros: RosHarne
 
 def test_control_rate_set_at_run_time_changes_the_publish_rate(ros: RosHarness) -> None:
     _, commands, _, cmd_pub, odom_pub = _start(ros)
-    _feed(ros, [(cmd_pub, lambda: _twist(0.2, 0.0)), (odom_pub, lambda: _odom(0.2, 0.0))])
+    # Odometry only: a new cmd_vel is answered at once, besides the timer (tested below).
+    _feed(ros, [(odom_pub, lambda: _odom(0.0, 0.0))])
     ros.wait_for_messages(commands, 30)
 
     def period(messages: list) -> float:
@@ -222,3 +223,31 @@ def test_implausible_odometry_stops_the_wheels_logged_once_per_episode(ros: RosH
     assert result.successful, result.reason
     assert _settled(ros, commands, lambda left, right: left != 0.0 and right != 0.0), \
         ros.process_outputs()
+
+
+def test_a_new_cmd_vel_reaches_the_wheels_at_once_not_at_the_next_tick(
+        ros: RosHarness) -> None:
+    """On simulated time that stands still no control tick is due, yet a new cmd_vel is turned
+    into a wheel command straight away (up to one control period less latency)."""
+    from rosgraph_msgs.msg import Clock
+    clock_pub = ros.publisher('/clock', Clock)
+    process, commands, _, cmd_pub, odom_pub = _start(ros, params={'use_sim_time': True})
+    ros.wait_for_subscribers(clock_pub)
+    frozen = Clock()
+    frozen.clock.sec = 100
+
+    def odom_seen_at_frozen_time() -> bool:
+        clock_pub.publish(frozen)
+        odom_pub.publish(_odom(0.0, 0.0))
+        return bool(commands) and commands[-1].header.stamp.sec == 100
+    # Nothing drives yet: the first reaction to odom comes from cmd_vel below (desired zero).
+    ros.spin_until(odom_seen_at_frozen_time, 5.0)
+    odom_pub.publish(_odom(0.0, 0.0))
+    ros.spin_for(0.2)
+    count = len(commands)
+    cmd_pub.publish(_twist(0.3, 0.0))
+    assert ros.spin_until(lambda: any(_wheels(m)['left_wheel_joint'] > 0.0
+                                      for m in commands[count:]), 5.0), ros.process_outputs()
+    moving = next(m for m in commands[count:] if _wheels(m)['left_wheel_joint'] > 0.0)
+    assert (moving.header.stamp.sec, moving.header.stamp.nanosec) == (100, 0)
+    assert process.interrupt() == 0
