@@ -137,8 +137,8 @@ def floor_check(duration: float) -> dict:
         for target in targets:
             r = metrics_of(*sim_model_step(which, target, max(duration, 2.0), 'default'),
                            target)
-            per_step[f'{target:g}'] = {k: r[k] for k in ('rise_time', 'settling_time',
-                                                          'overshoot_percent')}
+            keys = ('rise_time', 'settling_time', 'overshoot_percent')
+            per_step[f'{target:g}'] = {k: r[k] for k in keys}
         worst = {k: max(m[k] for m in per_step.values())
                  for k in ('rise_time', 'settling_time', 'overshoot_percent')}
         floors[which] = {**worst,

@@ -9,7 +9,7 @@ from follower_core.odometry import EncoderOdometry
 from follower_core.pi_controller import VelocityPIController, step_metrics
 from follower_core.robot import RobotParams
 from follower_core.sim.robot_model import DiffDriveModel, RobotModelConfig
-from follower_core.speed_estimate import EncoderSpeedObserver, WheelSpeedObserver
+from follower_core.speed_estimate import WheelSpeedObserver
 
 ROBOT = RobotParams()
 DT = 0.02
