@@ -8,10 +8,20 @@
 Because of eqs. 8-9 the controller commands a *change* of speed: with a motor that follows its
 set-point through a first-order lag (time constant tau), d v_actual / dt = u_v / tau, so the
 plant seen by the PI law is an integrator and the proportional term alone already removes a
-constant error. The integral term removes the error that is left when the motors do not quite
-reach their set-point (load, battery sag, a gain error); on an ideal motor any integral action
-gives a small, slow overshoot (the error integral of a type-2 loop must vanish), which is why
-the default ki is small relative to kp (docs/control.md).
+constant error, with the first-order response v / v_d = 1 / (tau / kp s + 1) and no overshoot.
+The integral term removes the error that is left when the motors do not quite reach their
+set-point (load, battery sag, a gain error); but eq. 5's integral of e makes the loop type 2,
+whose error integral must vanish, so on a motor that the P term handles every step overshoots.
+Therefore the integral accumulates the error of a *reference model* instead (a 2-DOF PI):
+
+    u_v = kp_v e_v + ki_v integral(m_v - v_actual),   m_v -> v_desired with lag T
+
+(``reference_time_constant`` T; T = 0 is eq. 5 as printed). On a motor the P term handles,
+v_actual follows m_v and the integral stays near zero; on a weak motor it still removes the
+offset. T (0.12 s) is at or above the slowest P-loop lag expected (motor lag up to 0.09 s at
+kp = 1.5), so the model never leads the plant and the integral never pushes past the
+set-point: the response approaches from below (docs/control.md, bench/bench_pi_step.py).
+The gains stay kp = 1.5 (> 1, section 3.4) and ki = 0.15.
 
 ``PI_TABLE`` is the pi_controller node's parameter table (defaults, units, ranges), the one
 source of ``follower_control/config/pi_controller.yaml`` and the README's rows (a test checks
