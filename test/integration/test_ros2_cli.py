@@ -28,6 +28,9 @@ from std_msgs.msg import Bool, String
 
 BIN = ROOT / 'scripts' / 'bin'
 REFERENCE = ROOT / 'test' / 'data' / 'ros2cli_outputs'
+# s a CLI process may take to exit after Ctrl-C before it is killed: tearing down a DDS
+# participant takes seconds when both cores are busy (issue 8 item 7).
+CTRL_C_EXIT_TIMEOUT = 30.0
 
 
 @dataclass
@@ -145,7 +148,7 @@ def test_hz_reports_the_publish_rate_and_ctrl_c_exits_2_quietly(sensors: RosHarn
     assert sensors.spin_until(lambda: len(rates.findall(hz.stdout())) >= 3, 30.0), \
         hz.finish(0.0)
     hz.popen.send_signal(signal.SIGINT)
-    result = hz.finish(10.0)
+    result = hz.finish(CTRL_C_EXIT_TIMEOUT)
     assert result.returncode == 2, result   # ros2cli: rc = signal.SIGINT
     assert 'Traceback' not in result.stderr, result
     rate, window = rates.findall(result.stdout)[-1]
@@ -401,7 +404,7 @@ def test_echo_ctrl_c_exits_2(graph: RosHarness) -> None:
     echo = CliProcess(graph, 'topic', 'echo', '/cmd_vel')
     assert graph.spin_until(lambda: echo.stdout().count('---') >= 2, 30.0), echo.finish(0.0)
     echo.popen.send_signal(signal.SIGINT)
-    result = echo.finish(10.0)
+    result = echo.finish(CTRL_C_EXIT_TIMEOUT)
     assert result.returncode == 2 and 'Traceback' not in result.stderr, result
     blocks = result.stdout.split('---\n')[:2]
     assert [normalise(b) for b in blocks] == \
@@ -413,7 +416,7 @@ def test_hz_prints_the_real_clis_lines(graph: RosHarness) -> None:
     assert graph.spin_until(lambda: hz.stdout().count('average rate') >= 3, 30.0), \
         hz.finish(0.0)
     hz.popen.send_signal(signal.SIGINT)
-    result = hz.finish(10.0)
+    result = hz.finish(CTRL_C_EXIT_TIMEOUT)
     assert result.returncode == 2, result
     lines = normalise(result.stdout).splitlines()
     recorded = normalise(reference('hz_cam.txt')).splitlines()
