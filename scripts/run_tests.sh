@@ -14,6 +14,6 @@ echo "run_tests: ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
 # process. Each worker takes its own band of ROS domains (test/integration/conftest.py).
 workers="${FOLLOWER_TEST_WORKERS:-2}"
 if [ "$workers" = "0" ]; then
-  exec python -m pytest "$@"
+  exec python -m pytest --durations=20 "$@"
 fi
-exec python -m pytest -n "$workers" --dist loadgroup "$@"
+exec python -m pytest -n "$workers" --dist loadgroup --durations=20 "$@"
