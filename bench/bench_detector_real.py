@@ -25,7 +25,8 @@ Protocol (the same for every detector):
   rate (hits / images with a ball), false positives per output (outputs whose centre lies in no
   box, over all outputs, negatives included), detections on images without a ball, median
   centre error (px, output centre to the hit box's centre, hits on boxes not clipped by the
-  image border only), close-flag agreement
+  image border only; both in OpenCV's pixel convention, pixel i's centre at i: a box of
+  inclusive pixels x_min..x_max has its centre at (x_min + x_max) / 2), close-flag agreement
   on hits (label close when half the box's longer side exceeds ``close_radius_px``), the rate
   per hard-case tag, and time per frame.
 * **Timing**: every image letterboxed into a black 320x240 frame, ``cv2.setNumThreads(1)``,
@@ -116,9 +117,12 @@ def load_stills(folder: Path) -> list[Photo]:
                 continue
             photo = photos[(row['source'], row['file'])]
             s = photo.scale  # type: ignore[attr-defined]
-            # Inclusive pixel boxes -> continuous coordinates of the fitted frame.
-            photo.boxes.append((int(row['x_min']) * s, int(row['y_min']) * s,
-                                (int(row['x_max']) + 1) * s, (int(row['y_max']) + 1) * s))
+            # Inclusive pixel boxes -> continuous coordinates of the fitted frame, in OpenCV's
+            # convention (the detector's): pixel i's centre is at i, so its area spans
+            # i - 0.5 .. i + 0.5. Box edges scale as pixel edges, then shift by half a pixel.
+            photo.boxes.append((int(row['x_min']) * s - 0.5, int(row['y_min']) * s - 0.5,
+                                (int(row['x_max']) + 1) * s - 0.5,
+                                (int(row['y_max']) + 1) * s - 0.5))
     for source_photos in order.values():
         n_cal = int(np.ceil(CALIBRATION_FRACTION * len(source_photos)))
         for index, photo in enumerate(source_photos):
@@ -166,8 +170,8 @@ def evaluate(photo: Photo, ball: Ball | None, close_radius: float) -> dict:
     result['hit'] = hit_box is not None
     result['false_positive'] = ball is not None and hit_box is None
     height, width = photo.image.shape[:2]
-    if hit_box is not None and hit_box[0] > 0.5 and hit_box[1] > 0.5 \
-            and hit_box[2] < width - 0.5 and hit_box[3] < height - 0.5:
+    if hit_box is not None and hit_box[0] > 0.0 and hit_box[1] > 0.0 \
+            and hit_box[2] < width - 1.0 and hit_box[3] < height - 1.0:
         # The box centre is the ball centre only when the box is not clipped by the border.
         result['centre_error'] = float(np.hypot(ball.x - (hit_box[0] + hit_box[2]) / 2,
                                                 ball.y - (hit_box[1] + hit_box[3]) / 2))
