@@ -23,9 +23,20 @@ sys.path.insert(0, str(ROOT / 'src'))
 
 from follower_core.detection import BallDetector, DetectorParams, annotate  # noqa: E402
 
-VIDEO = (Path(__file__).resolve().parents[2] / 'shared' / 'reference' / 'real_video'
-         / 'yellow_ball_rolling.avi')
 RESULTS = ROOT / 'bench' / 'results'
+
+
+def _find_video() -> Path:
+    """../shared/reference/real_video/yellow_ball_rolling.avi next to the checkout (or next to
+    a worktree folder's parent)."""
+    for parent in ROOT.parents:
+        candidate = parent / 'shared' / 'reference' / 'real_video' / 'yellow_ball_rolling.avi'
+        if candidate.is_file():
+            return candidate
+    return ROOT.parent / 'shared' / 'reference' / 'real_video' / 'yellow_ball_rolling.avi'
+
+
+VIDEO = _find_video()
 # Frames of yellow_ball_rolling.avi in which the ball is hidden behind the white occluder
 # (judged by eye from the contact sheet; the rest show at least part of the ball).
 HIDDEN_FRAMES = range(23, 31)

@@ -30,9 +30,9 @@ Protocol (the same for every detector):
   on hits (label close when half the box's longer side exceeds ``close_radius_px``), the rate
   per hard-case tag, and time per frame.
 * **Timing**: every image letterboxed into a black 320x240 frame, ``cv2.setNumThreads(1)``,
-  each detector on each frame ``--repeats`` times; a frame's time is the fastest of its
-  repeats (the machine is shared: slower repeats measure other processes), then median / p90 /
-  max over the frames (ms).
+  each detector on each frame ``--repeats`` times, interleaved; a frame's time is the fastest
+  of its repeats (the machine is shared: slower repeats measure other processes), then
+  median / p90 / max over the frames (ms).
 
 Output: ``bench/results/detector_real_<split>.json``, ``.md`` beside it (the printed Markdown
 tables) and contact sheets ``bench/results/detector_real_<misses|false>_<split>_<source>.png``.
@@ -226,13 +226,14 @@ def time_detectors(photos: list[Photo], limits: dict[str, dict[str, int]],
         prepared.append((letterbox(photo.image),
                          {name: make(params) for name, make in DETECTORS.items()}))
     for frame, detectors in prepared:
-        for name, detector in detectors.items():
-            best = np.inf
-            for _ in range(repeats):
+        best = {name: np.inf for name in detectors}
+        for _ in range(repeats):  # repeats interleaved: a burst of load hits every detector
+            for name, detector in detectors.items():
                 start = time.perf_counter()
                 detector.detect(frame)
-                best = min(best, time.perf_counter() - start)
-            times[name].append(1000.0 * best)
+                best[name] = min(best[name], time.perf_counter() - start)
+        for name in detectors:
+            times[name].append(1000.0 * best[name])
     return {name: {'frames': len(t), 'repeats_per_frame': repeats,
                    'median_ms': round(float(np.median(t)), 3),
                    'p90_ms': round(float(np.percentile(t, 90)), 3),

@@ -332,11 +332,16 @@ class BallDetector:
         best: _Candidate | None = None
         self._hough_budget = params.max_hough
         self._extent = (frame.shape[1], frame.shape[0])  # searched region, for the border
+        best_rank = -1.0
         for index in order:
+            # Exact pruning: no circle of this blob can be larger than its grown crop, and a
+            # rank never exceeds its size discount, so a blob that cannot beat the best found
+            # so far is not examined (blobs come largest first: most small ones are skipped).
+            if best is not None and _rank_bound(boxes[index]) <= best_rank:
+                continue
             for candidate in self._examine(hsv, mask, contours[index], boxes[index], borders):
-                if candidate.score >= params.min_score and (
-                        best is None or _rank(candidate) > _rank(best)):
-                    best = candidate
+                if candidate.score >= params.min_score and _rank(candidate) > best_rank:
+                    best, best_rank = candidate, _rank(candidate)
         if best is None or best.score < params.min_score:
             return None
         # A ball cut by the frame edge may have its centre outside the frame: it is clipped
@@ -503,38 +508,48 @@ class BallDetector:
             return None
         height, width = blob.shape
 
-        def sample(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            px = np.floor(points[:, 0] - x0 + 0.5).astype(int)
-            py = np.floor(points[:, 1] - y0 + 0.5).astype(int)
-            in_crop = (px >= 0) & (px < width) & (py >= 0) & (py < height)
-            values = np.zeros(len(points), bool)
-            values[in_crop] = blob[py[in_crop], px[in_crop]] > 0
-            gx, gy = points[:, 0], points[:, 1]
-            frame_w, frame_h = self._extent
-            in_frame = np.ones(len(points), bool)
-            for cut, inside in ((borders[0], gx >= -0.5), (borders[1], gy >= -0.5),
-                                (borders[2], gx <= frame_w - 0.5),
-                                (borders[3], gy <= frame_h - 0.5)):
-                if cut:
-                    in_frame &= inside
-            return values, in_frame
-
         centre = np.array([x, y])
         inner = max(radius - max(1.0, 0.2 * radius), 0.0)
         outer = radius + max(1.5, 0.25 * radius)
         n_grid, n_ring = len(_GRID), len(_RING)
-        values, valid = sample(centre + np.vstack([_GRID * radius, _RING * inner,
-                                                   _RING * outer]))
-        disc, disc_ok = values[:n_grid], valid[:n_grid]
-        visible = float(disc_ok.mean())
-        if visible < 0.15:
-            return None  # most of this circle lies outside the frame: too little evidence
-        fill = float(disc[disc_ok].mean())
+        points = np.concatenate([_GRID * radius, _RING * inner, _RING * outer]) + centre
+        # Nearest pixel of each sample in the crop; samples off the crop are not ball-coloured.
+        px = np.floor(points[:, 0] + (0.5 - x0)).astype(np.intp)
+        py = np.floor(points[:, 1] + (0.5 - y0)).astype(np.intp)
+        in_crop = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+        values = np.zeros(len(points), bool)
+        values[in_crop] = blob[py[in_crop], px[in_crop]] > 0
+        frame_w, frame_h = self._extent
+        if (x - outer >= -0.5 or not borders[0]) and (y - outer >= -0.5 or not borders[1]) \
+                and (x + outer <= frame_w - 0.5 or not borders[2]) \
+                and (y + outer <= frame_h - 0.5 or not borders[3]):
+            valid = None  # the whole circle lies in the frame (the common case: cheap)
+        else:
+            gx, gy = points[:, 0], points[:, 1]
+            valid = np.ones(len(points), bool)
+            for cut, inside in ((borders[0], gx >= -0.5), (borders[1], gy >= -0.5),
+                                (borders[2], gx <= frame_w - 0.5),
+                                (borders[3], gy <= frame_h - 0.5)):
+                if cut:
+                    valid &= inside
+        disc = values[:n_grid]
         in_ring, out_ring = values[n_grid:n_grid + n_ring], values[n_grid + n_ring:]
-        ok = valid[n_grid:n_grid + n_ring] & valid[n_grid + n_ring:]
-        if ok.sum() < 0.25 * n_ring:
-            return None
-        outline = float((in_ring & ~out_ring)[ok].mean())
+        edge = in_ring & ~out_ring
+        if valid is None:
+            visible = 1.0
+            fill = np.count_nonzero(disc) / n_grid
+            outline = np.count_nonzero(edge) / n_ring
+        else:
+            disc_ok = valid[:n_grid]
+            visible = np.count_nonzero(disc_ok) / n_grid
+            if visible < 0.15:
+                return None  # most of this circle lies outside the frame: too little evidence
+            fill = np.count_nonzero(disc & disc_ok) / np.count_nonzero(disc_ok)
+            ok = valid[n_grid:n_grid + n_ring] & valid[n_grid + n_ring:]
+            n_ok = np.count_nonzero(ok)
+            if n_ok < 0.25 * n_ring:
+                return None
+            outline = np.count_nonzero(edge & ok) / n_ok
         if outline < params.min_outline:
             return None  # not bounded by a circle here (a square's corners, a merged blob)
         score = fill * outline
@@ -548,7 +563,19 @@ class BallDetector:
                 x = moments['m10'] / moments['m00'] + x0
                 y = moments['m01'] / moments['m00'] + y0
                 radius = float(np.sqrt(area / np.pi))
-        return _Candidate(float(x), float(y), float(radius), score, visible)
+        return _Candidate(float(x), float(y), float(radius), float(score), float(visible))
+
+
+def _rank_bound(box: tuple[int, int, int, int]) -> float:
+    """Upper bound of the rank of a candidate of a blob with this bounding box (score and
+    visible fraction are at most 1): the enclosing circle of anything inside the crop the blob
+    grows in (``_grow``: side S) has a radius of at most S / sqrt(2), and Hough's at most
+    S / 2 plus 2 px of the (possibly downsampled) accumulator. Edge-fitted circles are
+    bounded by the same crop: larger ones find no outline inside it."""
+    _, _, w, h = box
+    side = max(w, h) + 2 * max(3, (w + h) // 3)
+    reach = max(0.71 * side, side / 2.0 + 2.0 * max(1.0, side / HOUGH_MAX_SIDE))
+    return 1.0 - float(np.exp(-reach / 4.0))
 
 
 def _rank(candidate: _Candidate) -> float:

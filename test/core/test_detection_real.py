@@ -57,14 +57,15 @@ def outcomes(make, source: str) -> tuple[int, int, int, int, list[float]]:
             false += ball is not None
             continue
         positives += 1
+        # Boxes are inclusive pixel ranges; the detector reports OpenCV pixel coordinates
+        # (pixel i's centre at i), so a box spans x0 - 0.5 .. x1 + 0.5, centre (x0 + x1) / 2.
         inside = [b for b in photo['boxes'] if ball is not None
-                  and b[0] <= ball.x <= b[2] + 1 and b[1] <= ball.y <= b[3] + 1]
+                  and b[0] - 0.5 <= ball.x <= b[2] + 0.5 and b[1] - 0.5 <= ball.y <= b[3] + 0.5]
         if inside:
             hits += 1
             x0, y0, x1, y1 = inside[0]
             if x0 > 0 and y0 > 0 and x1 < width - 1 and y1 < height - 1:
-                errors.append(float(np.hypot(ball.x - (x0 + x1 + 1) / 2,
-                                             ball.y - (y0 + y1 + 1) / 2)))
+                errors.append(float(np.hypot(ball.x - (x0 + x1) / 2, ball.y - (y0 + y1) / 2)))
     return positives, hits, negatives, false, errors
 
 
@@ -94,12 +95,33 @@ def test_real_photos_without_a_ball_teal_set_stays_empty() -> None:
     assert negatives == 2 and false == 0
 
 
-@pytest.mark.parametrize('source', ['andrepool_robocup_ml', 'ioliva0_solid-disco'])
+# Median centre error ours reaches here (px): 1.00 (RoboCup, 3 boxes) and 1.50 (tennis, 7);
+# the bare Fig. 2 pipeline 0.85 (2 boxes) and 1.81 (6). The bounds leave ~0.3 px of margin.
+MAX_MEDIAN_ERROR = {'andrepool_robocup_ml': 1.3, 'ioliva0_solid-disco': 1.75}
+
+
+@pytest.mark.parametrize('source', sorted(MAX_MEDIAN_ERROR))
 def test_real_photos_centre_error_is_small(source: str) -> None:
     """Median distance of the output centre to the box centre, boxes not cut by the border."""
     *_, errors = outcomes(BallDetector, source)
     assert len(errors) >= 3
-    assert float(np.median(errors)) <= 2.0
+    assert float(np.median(errors)) <= MAX_MEDIAN_ERROR[source]
+
+
+def test_real_photos_tennis_centre_beats_the_bare_fig2_pipeline() -> None:
+    """On the hand-held tennis balls the refined centre is closer to the labelled centre than
+    the bare pipeline's Hough centre (1.50 against 1.81 px here)."""
+    *_, ours = outcomes(BallDetector, 'ioliva0_solid-disco')
+    *_, bare = outcomes(BareFig2, 'ioliva0_solid-disco')
+    assert float(np.median(ours)) < float(np.median(bare))
+
+
+def test_real_photos_without_a_ball_robocup_set_no_worse_than_bare() -> None:
+    """The RoboCup negatives hold yellow shirts and banners: ours reports a ball on at most as
+    many of them as the bare pipeline (1 of 2 each here)."""
+    *_, ours_false, _ = outcomes(BallDetector, 'andrepool_robocup_ml')
+    *_, bare_false, _ = outcomes(BareFig2, 'andrepool_robocup_ml')
+    assert ours_false <= bare_false <= 2
 
 
 def test_calibration_rule_on_the_committed_calibration_photos_brackets_the_ball_colour() -> None:
