@@ -245,6 +245,9 @@ class _Candidate:
     radius: float
     score: float
     visible: float  # fraction of the disc inside the frame
+    fill: float = 1.0  # ball-coloured fraction of the disc
+    outline: float = 1.0  # fraction of the circle that is a mask edge
+    hough: bool = False  # a HoughCircles circle (not the blob's own)
 
 
 # Unit-circle samples for the outline evidence (48 directions) and a disc grid for the fill.
@@ -325,7 +328,7 @@ class BallDetector:
             return w * h >= min_area and (cut or max(w, h) <= 3 * min(w, h))
 
         order = sorted((i for i, b in enumerate(boxes) if plausible(b)),
-                       key=lambda i: -boxes[i][2] * boxes[i][3])[:params.max_candidates]
+                       key=lambda i: -_priority(contours[i], boxes[i]))[:params.max_candidates]
         # The frame border is an edge cut only where the frame (not the ROI) ends.
         borders = (x_off == 0, y_off == 0, x_off + frame.shape[1] >= params.frame_width,
                    y_off + frame.shape[0] >= params.frame_height)
@@ -563,7 +566,21 @@ class BallDetector:
                 x = moments['m10'] / moments['m00'] + x0
                 y = moments['m01'] / moments['m00'] + y0
                 radius = float(np.sqrt(area / np.pi))
-        return _Candidate(float(x), float(y), float(radius), float(score), float(visible))
+        return _Candidate(float(x), float(y), float(radius), float(score), float(visible),
+                          float(fill), float(outline), not refine)
+
+
+def _priority(contour: np.ndarray, box: tuple[int, int, int, int]) -> float:
+    """Which blobs are examined first (only ``max_candidates`` are): bounding-box area times
+    the square of the blob's compactness (its pixel area over the disc of its longer side).
+    By area alone a small far ball loses its place to larger same-coloured clutter (banners,
+    shirts, foliage); a compact blob keeps its area, a ragged or elongated one drops back.
+    Measured on the calibration and dev splits of all three photo sources: RoboCup 0.41 ->
+    0.49 found (tennis and teal sets unchanged), the yellow clip's ball in all visible frames."""
+    _, _, w, h = box
+    area = cv2.contourArea(contour) + 0.5 * len(contour)  # pixel area, outline included
+    compact = min(1.0, area / (0.25 * np.pi * max(w, h) ** 2))
+    return w * h * compact * compact
 
 
 def _rank_bound(box: tuple[int, int, int, int]) -> float:
