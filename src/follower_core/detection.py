@@ -384,17 +384,19 @@ class BallDetector:
         # Only the ball's own shade and highlight: each step grows inside the blob's enclosing
         # circle (slightly enlarged), so it cannot flood into a same-hue background.
         blob = seed
-        for _ in range(GROW_STEPS):
-            points = cv2.findNonZero(blob)
-            (cx, cy), radius = cv2.minEnclosingCircle(points)
+        seed_x, seed_y = (int(v) for v in contour[0, 0] - np.array([x0, y0]))
+        for step in range(GROW_STEPS):
+            # The enclosing circle of a filled blob is that of its outline (cheaper).
+            (cx, cy), radius = cv2.minEnclosingCircle(
+                contour if step == 0 else cv2.findNonZero(blob))
+            if step == 0:
+                cx, cy = cx - x0, cy - y0
             limit = np.zeros_like(seed)
             cv2.circle(limit, (int(round(cx)), int(round(cy))), int(np.ceil(1.1 * radius + 1.0)),
                        255, -1)
-            count, labels = cv2.connectedComponents((loose & limit) | blob, connectivity=8)
-            keep = np.zeros(count, np.uint8)
-            keep[labels[blob > 0]] = 255
-            keep[0] = 0
-            grown = keep[labels]
+            _, labels = cv2.connectedComponents((loose & limit) | blob, connectivity=8)
+            # The blob is one connected part: the grown blob is the component it lies in.
+            grown = cv2.compare(labels, int(labels[seed_y, seed_x]), cv2.CMP_EQ)
             # Grown up to the limiting circle on much of its rim: the wide band goes on beyond
             # the ball (a background of similar colour), and the clipped growth would be a disc
             # made by the limit itself. Keep the blob as it was then.
