@@ -119,6 +119,19 @@ def test_ball_picked_over_larger_yellow_square(detector: BallDetector) -> None:
     assert_ball(detector.detect(frame), 80, 150, 16)
 
 
+def test_small_far_ball_found_among_larger_ragged_clutter(detector: BallDetector) -> None:
+    """Five yellow L-shaped brackets, each with a larger bounding box than the ball: only
+    max_candidates blobs are examined, and a small far ball must not lose its place to them
+    (real RoboCup photos: banners, shirts, cables)."""
+    frame = background(8)
+    for x, y in ((30, 30), (200, 30), (30, 150), (120, 160), (240, 150)):
+        cv2.rectangle(frame, (x, y), (x + 34, y + 2), BALL_BGR, -1)
+        cv2.rectangle(frame, (x, y), (x + 2, y + 34), BALL_BGR, -1)
+    frame = draw_ball(frame, 150, 100, 6)
+    assert DetectorParams().max_candidates < 5
+    assert_ball(detector.detect(frame), 150, 100, 6)
+
+
 def test_yellow_square_alone_is_not_a_ball(detector: BallDetector) -> None:
     frame = background(6)
     cv2.rectangle(frame, (110, 70), (190, 150), BALL_BGR, -1)
