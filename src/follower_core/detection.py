@@ -22,6 +22,9 @@ Where this differs from, or fills in, the paper:
   through its outline away from the edge. Its disc must be filled to at least ``min_fill`` too
   (a disc passes, a square does not: 2/pi = 0.64). A centre outside the frame is clipped onto
   it, as x_angle is defined on 0..width.
+* Only ``max_candidates`` blobs are examined, in order of area times compactness squared
+  (a small far ball must not lose its place to larger ragged clutter), and a blob that cannot
+  outrank the best candidate found so far is skipped (bounded, smaller work per frame).
 * The chosen circle's centre and radius are refined from its mask blob when the blob is that
   circle alone (centroid and area-equivalent radius, sub-pixel), because Hough radii are coarse.
 * The paper's Fig. 4/5 text swaps red and far once; physically, red = close (radius above the
@@ -76,7 +79,7 @@ class DetectorParams:
     grow_hue_margin: int = 6       # hue units the band is widened by when growing a blob
     grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
     grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
-    max_candidates: int = 4        # largest blobs examined per frame (bounds the work)
+    max_candidates: int = 4        # blobs examined per frame, compact first (bounds work)
     max_hough: int = 2             # blobs per frame that may be grown and get a Hough pass
     frame_width: int = 320         # px
     frame_height: int = 240        # px
@@ -185,8 +188,8 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                           low=0.0, high=1.0),
     'grow_v_factor': dict(description='v_min x this is the grown band\'s lower value',
                           low=0.0, high=1.0),
-    'max_candidates': dict(description='largest mask blobs examined per frame (bounds the '
-                           'work)', low=1, high=64),
+    'max_candidates': dict(description='mask blobs examined per frame, compact ones first '
+                           '(area x compactness^2; bounds the work)', low=1, high=64),
     'max_hough': dict(description='blobs per frame that are not clean discs and may be grown '
                       'and get a HoughCircles pass (bounds the work)', low=0, high=64),
     'frame_width': dict(description='width frames are resized to (x_angle range)', unit='px',

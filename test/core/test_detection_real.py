@@ -70,10 +70,10 @@ def outcomes(make, source: str) -> tuple[int, int, int, int, list[float]]:
 
 
 # Floors on the 8 photos with a ball per source (and 2 without, where the source has any):
-# ours reaches 4, 7 and 7 hits here; the bare Fig. 2 pipeline 2, 6 and 7.
-FLOORS = {'andrepool_robocup_ml': 4, 'ioliva0_solid-disco': 7, 'raphacnas_LimelightAI': 7}
+# ours reaches 5, 7 and 7 hits here; the bare Fig. 2 pipeline 2, 6 and 7.
+FLOORS = {'andrepool_robocup_ml': 5, 'ioliva0_solid-disco': 7, 'raphacnas_LimelightAI': 7}
 # How many more correct outputs (hits minus detections on photos without a ball) ours needs.
-MARGIN = {'andrepool_robocup_ml': 2, 'ioliva0_solid-disco': 1, 'raphacnas_LimelightAI': 0}
+MARGIN = {'andrepool_robocup_ml': 3, 'ioliva0_solid-disco': 1, 'raphacnas_LimelightAI': 0}
 
 
 @pytest.mark.parametrize('source', SOURCES)
@@ -95,9 +95,9 @@ def test_real_photos_without_a_ball_teal_set_stays_empty() -> None:
     assert negatives == 2 and false == 0
 
 
-# Median centre error ours reaches here (px): 1.00 (RoboCup, 3 boxes) and 1.50 (tennis, 7);
+# Median centre error ours reaches here (px): 1.14 (RoboCup, 4 boxes) and 1.50 (tennis, 7);
 # the bare Fig. 2 pipeline 0.85 (2 boxes) and 1.81 (6). The bounds leave ~0.3 px of margin.
-MAX_MEDIAN_ERROR = {'andrepool_robocup_ml': 1.3, 'ioliva0_solid-disco': 1.75}
+MAX_MEDIAN_ERROR = {'andrepool_robocup_ml': 1.45, 'ioliva0_solid-disco': 1.75}
 
 
 @pytest.mark.parametrize('source', sorted(MAX_MEDIAN_ERROR))
