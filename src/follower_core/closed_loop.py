@@ -329,7 +329,9 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
             v_c, omega_c = controller.update(desired[0], desired[1], state.v, state.omega,
                                              control_every * dt_physics)      # eqs. 5-9
             left, right = kinematics.wheel_speeds(v_c, omega_c)               # eq. 14
-            world.set_wheel_command(*limit_wheel_speeds(left, right, robot.max_wheel_speed))
+            wheels = limit_wheel_speeds(left, right, robot.max_wheel_speed)
+            world.set_wheel_command(*wheels)
+            odometry.set_wheel_command(*wheels)     # the odometry node's wheel/command
         world.step(dt_physics)
         xy = world.robot_pose[:2]
         step_length = math.hypot(xy[0] - last_xy[0], xy[1] - last_xy[1])
