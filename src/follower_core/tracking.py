@@ -5,13 +5,23 @@ makes the common case cheap.
 a frame is the time step). While a ball is tracked, the detector first searches a region of
 interest around its last position (``roi_scale`` radii, at least ``roi_min`` px on each side);
 when that finds nothing, or only a weak candidate (score below ``STRONG_SCORE``), the whole frame
-is searched and the better one is taken. A ball found while nothing is tracked
-is only reported once it has been seen ``confirm_frames`` frames in a row (default 1: at
-once) at consistent places (within ``gate_scale`` radii + 4 px of the previous sighting):
-same-colour clutter that flickers in and out of the mask (sunlit leaves, reflections) is not
-reported. After
-``max_misses`` frames without a sighting the track is dropped; missed frames report None
-(no extrapolation: the robot must not chase a guess).
+is searched and the better one is taken.
+
+A ball found while nothing is tracked is only reported once it has been seen
+``confirm_frames`` frames in a row (default 2: one frame of delay) at consistent places (within
+``gate_scale`` radii + 4 px of the previous sighting) and sizes (radius within ``radius_gate``
+of the previous one + 2 px), each time with a score of at least ``start_score``; an existing
+track is kept by any sighting the detector accepts (``min_score``). This hysteresis is what
+keeps a video free of a ball where the ball is hidden: same-colour clutter that flickers in and
+out of the mask (sunlit leaves, a fragment cut by the frame edge) is not seen twice alike, and
+clutter that stays (a yellow leaf patch) scores too low to start a track, while a ball
+(moving, or held still) scores high in the frames it is in plain view. Motion is deliberately
+not used: a held ball can be static. After ``max_misses`` frames without a sighting the track
+is dropped; missed frames report None (no extrapolation: the robot must not chase a guess).
+
+A still photo is a one-frame video: with ``confirm_frames`` > 1 nothing is reported from it
+alone; shown as a static video (the same frame repeated) its detection is reported from the
+second frame on exactly when its score is at least ``start_score``.
 """
 from __future__ import annotations
 
@@ -32,11 +42,14 @@ STRONG_SCORE = 0.6
 class TrackerParams:
     """Thresholds of :class:`BallTracker`, validated on construction."""
 
-    confirm_frames: int = 1     # frames in a row a new ball must be seen before it is reported
+    confirm_frames: int = 2     # frames in a row a new ball must be seen before it is reported
+    start_score: float = 0.45   # score each of those sightings needs (tracks start strong)
     max_misses: int = 3         # frames without a sighting after which the track is dropped
     roi_scale: float = 3.0      # half side of the search region in ball radii
     roi_min: int = 24           # px, smallest half side of the search region
-    gate_scale: float = 2.0     # radii a confirming sighting may move between frames
+    gate_scale: float = 3.0     # radii a confirming sighting may move between frames
+    radius_gate: float = 0.5    # fraction (+2 px) the radius may change between sightings
+    start_margin: float = 0.5   # radii a new track's centre must lie inside the frame edges
 
     def __post_init__(self) -> None:
         problems = [error for error in (param.check(getattr(self, param.name))
@@ -52,9 +65,13 @@ class TrackerParams:
 # The tracker's parameters (the ball_detector node declares them from here); every row is live.
 TRACKER_TABLE: Table = from_dataclass(TrackerParams, {
     'confirm_frames': dict(description='frames in a row a newly found ball must be seen at '
-                           'consistent places before it is reported (1 = at once; 2 rejects '
-                           'clutter that flickers, at one frame of delay)', unit='frames',
-                           low=1, high=30),
+                           'consistent places and sizes, scoring at least start_score, before '
+                           'it is reported (1 = at once; 2 rejects clutter that flickers, at '
+                           'one frame of delay)', unit='frames', low=1, high=30),
+    'start_score': dict(description='score (fill x outline) every sighting confirming a new '
+                        'track needs; a tracked ball is kept down to min_score (clutter that '
+                        'stays, e.g. a yellow leaf patch, scores too low to start a track)',
+                        low=0.0, high=1.0),
     'max_misses': dict(description='frames without a sighting after which the track is '
                        'dropped (missed frames report no ball)', unit='frames', low=0,
                        high=300),
@@ -64,6 +81,12 @@ TRACKER_TABLE: Table = from_dataclass(TrackerParams, {
                     high=4096),
     'gate_scale': dict(description='radii (+4 px) a sighting may move from the last one and '
                        'still count as the same ball', low=0.1, high=50.0),
+    'radius_gate': dict(description='fraction (+2 px) by which the radius may change from the '
+                        'last sighting and still count as the same ball', low=0.0, high=10.0),
+    'start_margin': dict(description='ball radii by which the centre of a sighting confirming '
+                         'a new track must lie inside every frame edge (a fragment of clutter '
+                         'cut by the edge fits a circle half outside the frame); a tracked '
+                         'ball may leave the frame', low=-1.0, high=5.0),
 })
 
 
@@ -77,8 +100,9 @@ class BallTracker:
 
     def reset(self) -> None:
         """Forget the track (e.g. after the camera moved abruptly)."""
-        self._last: Ball | None = None      # last sighting (tracked or being confirmed)
-        self._streak = 0                    # consecutive consistent sightings
+        self._last: Ball | None = None       # last sighting of the tracked ball
+        self._candidate: Ball | None = None  # last sighting of a ball being confirmed
+        self._streak = 0                     # consecutive consistent sightings of the candidate
         self._misses = 0
         self.tracking = False
         self.roi_searches = 0
@@ -89,12 +113,35 @@ class BallTracker:
         return (int(ball.x - half), int(ball.y - half), int(np.ceil(ball.x + half)),
                 int(np.ceil(ball.y + half)))
 
+    def _can_start(self, ball: Ball) -> bool:
+        """A sighting strong enough, and far enough inside the frame, to start a track."""
+        margin = self.params.start_margin * ball.radius
+        width, height = self.detector.params.frame_size
+        return (ball.score >= self.params.start_score and margin <= ball.x <= width - margin
+                and margin <= ball.y <= height - margin)
+
+    def _same(self, ball: Ball, last: Ball | None) -> bool:
+        """Whether a sighting is consistent in place and size with the previous one."""
+        if last is None:
+            return False
+        reach = max(ball.radius, last.radius)
+        return bool(np.hypot(ball.x - last.x, ball.y - last.y)
+                    <= self.params.gate_scale * reach + 4.0) and abs(
+            ball.radius - last.radius) <= self.params.radius_gate * reach + 2.0
+
+    def _miss(self) -> None:
+        """A frame without a sighting of the tracked ball."""
+        self._misses += 1
+        if self._misses > self.params.max_misses:
+            self._last, self.tracking = None, False
+
     def update(self, frame_bgr: np.ndarray) -> Ball | None:
         """The ball in this frame, or None (not seen, or not yet confirmed)."""
         ball = None
-        if self._last is not None:
+        anchor = self._last if self.tracking else self._candidate
+        if anchor is not None:
             self.roi_searches += 1
-            ball = self.detector.detect(frame_bgr, roi=self._roi(self._last))
+            ball = self.detector.detect(frame_bgr, roi=self._roi(anchor))
         if ball is None or ball.score < STRONG_SCORE:
             # Nothing near the track, or only weak evidence: the whole frame decides (a weak
             # blob near the last position must not hold the track when the ball is elsewhere).
@@ -103,18 +150,26 @@ class BallTracker:
             if anywhere is not None and (ball is None or anywhere.score > ball.score):
                 ball = anywhere
         if ball is None:
-            self._misses += 1
-            if self._misses > self.params.max_misses or not self.tracking:
-                self._last, self._streak, self.tracking = None, 0, False
+            self._candidate, self._streak = None, 0
+            if self.tracking:
+                self._miss()
             return None
-        consistent = self._last is not None and np.hypot(
-            ball.x - self._last.x, ball.y - self._last.y) <= (
-            self.params.gate_scale * max(ball.radius, self._last.radius) + 4.0)
-        self._streak = self._streak + 1 if consistent else 1
-        self._last, self._misses = ball, 0
-        if self.tracking and not consistent:
-            # A jump: treat it as a new ball that has to be confirmed.
-            self.tracking = False
-        if self._streak >= self.params.confirm_frames:
-            self.tracking = True
-        return ball if self.tracking else None
+        if self.tracking and self._same(ball, self._last):
+            self._last, self._misses, self._candidate, self._streak = ball, 0, None, 0
+            return ball
+        if self.tracking:
+            # A jump: the track counts a miss (it is kept for max_misses frames: a one-frame
+            # flash of clutter elsewhere must not end it) and the new sighting must be
+            # confirmed like any new ball before it replaces the track.
+            self._miss()
+        if not self._can_start(ball):
+            # Too weak, or too far out of the frame, to start a track: as if not seen.
+            self._candidate, self._streak = None, 0
+            return None
+        self._streak = self._streak + 1 if self._same(ball, self._candidate) else 1
+        self._candidate = ball
+        if self._streak < self.params.confirm_frames:
+            return None
+        self._last, self._misses, self.tracking = ball, 0, True
+        self._candidate, self._streak = None, 0
+        return ball

@@ -1,9 +1,15 @@
 """follower_core.tracking.BallTracker on generated frame sequences."""
 from __future__ import annotations
 
+from pathlib import Path
+
+import cv2
+import numpy as np
 import pytest
 
-from follower_core.detection import BallDetector, DetectorParams
+from follower_core.color_calibration import (Circle, calibrate, fit_frame_size, read_frames,
+                                             with_limits)
+from follower_core.detection import Ball, BallDetector, DetectorParams
 from follower_core.tracking import BallTracker, TrackerParams
 from test_detection import background, draw_ball, scene
 
@@ -13,6 +19,9 @@ def test_a_moving_ball_is_followed_in_its_region_of_interest() -> None:
     for step in range(12):
         x = 60 + 15 * step
         ball = tracker.update(scene(x, 120, 16, seed=step))
+        if step == 0:
+            assert ball is None  # confirm_frames 2: reported from its second frame on
+            continue
         assert ball is not None and abs(ball.x - x) < 1.5
     # After the first frame every ball was found inside the region around the last one.
     assert tracker.full_searches == 1 and tracker.roi_searches == 11
@@ -31,7 +40,8 @@ def test_confirmation_rejects_a_blob_that_jumps_around() -> None:
 
 def test_a_lost_ball_reports_none_and_the_track_is_dropped() -> None:
     tracker = BallTracker(BallDetector(DetectorParams()), TrackerParams(max_misses=2))
-    assert tracker.update(scene(100, 100, 15)) is not None and tracker.tracking
+    assert tracker.update(scene(100, 100, 15)) is None
+    assert tracker.update(scene(100, 100, 15, seed=1)) is not None and tracker.tracking
     for seed in range(2):
         assert tracker.update(background(seed)) is None
         assert tracker.tracking  # still within max_misses
@@ -40,14 +50,88 @@ def test_a_lost_ball_reports_none_and_the_track_is_dropped() -> None:
 
 
 def test_a_second_ball_elsewhere_is_found_when_the_first_leaves() -> None:
-    tracker = BallTracker(BallDetector(DetectorParams()))
+    tracker = BallTracker(BallDetector(DetectorParams()), TrackerParams(confirm_frames=1))
     assert tracker.update(scene(60, 60, 15)) is not None
     ball = tracker.update(scene(250, 180, 15, seed=3))  # outside the region: whole frame
+    assert ball is not None and abs(ball.x - 250) < 1.5
+    # With confirmation, the new ball replaces the track from its second frame on.
+    tracker = BallTracker(BallDetector(DetectorParams()))
+    assert tracker.update(scene(60, 60, 15)) is None
+    assert tracker.update(scene(60, 60, 15, seed=1)) is not None
+    assert tracker.update(scene(250, 180, 15, seed=3)) is None
+    ball = tracker.update(scene(250, 180, 15, seed=4))
     assert ball is not None and abs(ball.x - 250) < 1.5
 
 
 @pytest.mark.parametrize('kwargs', [{'confirm_frames': 0}, {'roi_scale': 0.5},
-                                    {'max_misses': -1}, {'gate_scale': float('nan')}])
+                                    {'max_misses': -1}, {'gate_scale': float('nan')},
+                                    {'start_score': 1.5}, {'radius_gate': -0.1}])
 def test_invalid_tracker_params_are_rejected(kwargs: dict) -> None:
     with pytest.raises(ValueError, match='invalid TrackerParams'):
         TrackerParams(**kwargs)
+
+
+# -- the video rule on committed real footage (test/data/real_video, MIT, see its README) ------
+CLIP = Path(__file__).resolve().parents[1] / 'data' / 'real_video' / 'yellow_ball_rolling.mp4'
+HIDDEN = range(23, 30)  # the ball is behind the white occluder (foliage stays in view)
+
+
+def _clip_run(params: TrackerParams) -> list[Ball | None]:
+    """The clip through a tracker with HSV limits calibrated as calibrate_color does (the ball
+    once, frame 10 of the 426x240 copy: centre (383, 119), radius 23 px)."""
+    frames = [frame for _, frame in read_frames(str(CLIP))]
+    size = fit_frame_size(frames[0].shape[1], frames[0].shape[0])
+    scale = size[0] / frames[0].shape[1]
+    small = [cv2.resize(f, size, interpolation=cv2.INTER_AREA) for f in frames]
+    limits = calibrate([(small[10], Circle(383 * scale, 119 * scale, 23 * scale))], 0.3, 3)
+    detector = BallDetector(with_limits(DetectorParams(frame_width=size[0],
+                                                       frame_height=size[1]), limits))
+    tracker = BallTracker(detector, params)
+    return [tracker.update(frame) for frame in small]
+
+
+def test_no_ball_is_reported_where_the_real_ball_is_hidden_behind_foliage_clutter() -> None:
+    balls = _clip_run(TrackerParams())
+    assert [i for i in HIDDEN if balls[i] is not None] == []
+    visible = [i for i in range(len(balls)) if i not in HIDDEN and i != 30]
+    assert sum(balls[i] is not None for i in visible) >= 0.75 * len(visible)
+    # Once it reappears, the rolling ball is tracked to the left edge: x falls frame by frame.
+    xs = [balls[i].x for i in range(36, 51)]
+    assert all(b is not None for b in balls[36:51]) and all(np.diff(xs) < 0)
+    # Without the rule (every accepted sighting reported at once) the foliage is reported.
+    bare = _clip_run(TrackerParams(confirm_frames=1, start_score=0.0, start_margin=-1.0,
+                                   radius_gate=10.0))
+    assert sum(bare[i] is not None for i in HIDDEN) >= 4
+
+
+def _bitten(x: float, seed: int, sector_deg: int = 150) -> np.ndarray:
+    """A ball with a sector cut away (score about 0.3: accepted, but weak)."""
+    frame, bg = scene(x, 110, 16, seed=seed), background(seed)
+    cut = np.zeros(frame.shape[:2], np.uint8)
+    cv2.ellipse(cut, (int(x), 110), (20, 20), 0, 0, sector_deg, 255, -1)
+    frame[cut > 0] = bg[cut > 0]
+    return frame
+
+
+def test_a_weak_sighting_does_not_start_a_track_but_keeps_one() -> None:
+    detector = BallDetector(DetectorParams())
+    weak = detector.detect(_bitten(150, 0))
+    assert weak is not None and weak.score < TrackerParams().start_score
+    # Clutter that stays, as weak as this, is never reported ...
+    tracker = BallTracker(detector)
+    assert all(tracker.update(_bitten(150, seed)) is None for seed in range(6))
+    # ... while a ball that started strong is kept through weak frames (half hidden, say).
+    assert tracker.update(scene(150, 110, 16, seed=7)) is None
+    assert tracker.update(scene(152, 110, 16, seed=8)) is not None
+    kept = [tracker.update(_bitten(154 + 2 * s, 10 + s)) for s in range(4)]
+    assert all(b is not None and b.score < TrackerParams().start_score for b in kept)
+
+
+def test_a_fragment_cut_by_the_frame_edge_does_not_start_a_track() -> None:
+    tracker = BallTracker(BallDetector(DetectorParams()))
+    # A disc half outside the top edge, steady for several frames: never reported.
+    assert all(tracker.update(scene(160, 2, 26, seed=s)) is None for s in range(4))
+    # A ball tracked inside the frame is followed out across the edge.
+    tracker = BallTracker(BallDetector(DetectorParams()))
+    balls = [tracker.update(scene(160, y, 26, seed=s)) for s, y in enumerate((80, 60, 40, 20, 4))]
+    assert balls[0] is None and all(b is not None for b in balls[1:])
