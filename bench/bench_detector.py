@@ -1,5 +1,8 @@
 """Benchmark of follower_core.detection: time per 320x240 frame and the real yellow-ball video.
 
+The video is measured frame by frame (the detector alone, as on a still) and tracked as the node
+runs it (``BallTracker`` with its default parameters).
+
 Prints and saves bench/results/detector.json and a contact sheet of annotated video frames,
 bench/results/detector_yellow_video.png (paper section 5.3, Fig. 12 style).
 
@@ -22,6 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / 'src'))
 
 from follower_core.detection import BallDetector, DetectorParams, annotate  # noqa: E402
+from follower_core.tracking import BallTracker, TrackerParams  # noqa: E402
 
 RESULTS = ROOT / 'bench' / 'results'
 
@@ -134,6 +138,9 @@ def main() -> None:
     hidden = [i for i in range(len(video)) if i in HIDDEN_FRAMES]
     found_visible = sum(detections[i] is not None for i in visible)
     found_hidden = sum(detections[i] is not None for i in hidden)
+    # As the node runs it (track: true): the same frames through BallTracker, default params.
+    tracker = BallTracker(BallDetector(params), TrackerParams())
+    tracked = [tracker.update(frame) for frame in video]
     results = {
         'machine': f'{cpu_name()}, {os.cpu_count()} cores (shared), {platform.machine()}, '
                    f'Python {platform.python_version()}, OpenCV {cv2.__version__}',
@@ -148,6 +155,11 @@ def main() -> None:
             'detection_rate_visible': round(found_visible / max(len(visible), 1), 3),
             'frames_ball_hidden': len(hidden),
             'detections_when_hidden': found_hidden,
+            'tracked': {'params': TrackerParams().to_dict(),
+                        'detected_when_visible': sum(tracked[i] is not None for i in visible),
+                        'detections_when_hidden': sum(tracked[i] is not None for i in hidden),
+                        'hidden_frames_reported': [i for i in hidden
+                                                   if tracked[i] is not None]},
             'per_frame': [None if b is None else
                           {'x': round(b.x, 1), 'y': round(b.y, 1), 'r': round(b.radius, 1),
                            'close': b.close, 'score': round(b.score, 3)} for b in detections],

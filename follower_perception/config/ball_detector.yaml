@@ -33,12 +33,13 @@ ball_detector:
     frame_width:      320     # width in px frames are resized to, 16..4096 (x_angle range)
     frame_height:     240     # height in px frames are resized to, 16..4096
     confirm_frames:   2       # frames in a row a new ball must be seen before it is reported
-    start_score:      0.45    # score 0.0..1.0 each sighting starting a track needs
+    start_score:      0.45    # score 0.0..1.0 a new ball needs to be confirmed in confirm_frames
+    weak_confirm_frames: 5    # frames in a row that confirm a new ball seen only weakly
+    edge_start_score: 0.97    # score 0.0..1.0 a sighting cut by the frame edge needs to start one
     max_misses:       3       # frames without a sighting after which the track is dropped
     roi_scale:        3.0     # half side of the search region around the ball, in radii
     roi_min:          24      # px, smallest half side of the search region
     gate_scale:       3.0     # radii (+4 px) a sighting may move and still be the same ball
     radius_gate:      0.5     # fraction (+2 px) the radius may change and still be the same
-    start_margin:     0.5     # radii a new track's centre must lie inside the frame edges
     track:            true    # search around the last ball first, then the whole frame
     process_period:   0.005   # s between checks for a new frame (steady clock), read-only

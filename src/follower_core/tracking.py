@@ -7,21 +7,30 @@ interest around its last position (``roi_scale`` radii, at least ``roi_min`` px 
 when that finds nothing, or only a weak candidate (score below ``STRONG_SCORE``), the whole frame
 is searched and the better one is taken.
 
-A ball found while nothing is tracked is only reported once it has been seen
-``confirm_frames`` frames in a row (default 2: one frame of delay) at consistent places (within
-``gate_scale`` radii + 4 px of the previous sighting) and sizes (radius within ``radius_gate``
-of the previous one + 2 px), each time with a score of at least ``start_score``; an existing
-track is kept by any sighting the detector accepts (``min_score``). This hysteresis is what
-keeps a video free of a ball where the ball is hidden: same-colour clutter that flickers in and
-out of the mask (sunlit leaves, a fragment cut by the frame edge) is not seen twice alike, and
-clutter that stays (a yellow leaf patch) scores too low to start a track, while a ball
-(moving, or held still) scores high in the frames it is in plain view. Motion is deliberately
-not used: a held ball can be static. After ``max_misses`` frames without a sighting the track
-is dropped; missed frames report None (no extrapolation: the robot must not chase a guess).
+A ball found while nothing is tracked is only reported once it has been seen in consecutive
+frames at consistent places (within ``gate_scale`` radii of the previous sighting + 4 px) and
+sizes (radius within ``radius_gate`` of the larger + 2 px): ``confirm_frames`` of them (default
+2: one frame of delay) when the latest scores at least ``start_score``, else
+``weak_confirm_frames`` (default 5: a half-hidden ball is reported late). A sighting whose
+circle reaches past the frame edge counts towards a new track only with a score of at least
+``edge_start_score`` (a fragment of clutter cut by the edge fits a large circle; the
+simulator's balls entering the frame score 1.0). An existing track is kept by any sighting the
+detector accepts (``min_score``), also across the frame edge; a sighting that jumps away counts
+a miss for the track and must be confirmed like a new ball before it replaces the track.
+
+This hysteresis is what keeps a video free of a ball where the ball is hidden: clutter that
+flickers in and out of the mask (sunlit leaves) is not seen alike in consecutive frames, weak
+clutter that stays (a yellow leaf patch) is not seen ``weak_confirm_frames`` frames in a row,
+and foliage cut by the top edge never starts a track; a ball in plain view (moving, or held
+still) scores high. Motion is deliberately not used: a held ball can be static. After
+``max_misses`` frames without a sighting the track is dropped; missed frames report None (no
+extrapolation: the robot must not chase a guess).
 
 A still photo is a one-frame video: with ``confirm_frames`` > 1 nothing is reported from it
-alone; shown as a static video (the same frame repeated) its detection is reported from the
-second frame on exactly when its score is at least ``start_score``.
+alone. Shown as a static video (the same frame repeated), its detection is reported from the
+second frame on when it scores at least ``start_score`` and is not cut by the edge below
+``edge_start_score``, from the fifth when it scores less, and never when it is cut by the edge
+below ``edge_start_score``.
 """
 from __future__ import annotations
 
@@ -49,7 +58,8 @@ class TrackerParams:
     roi_min: int = 24           # px, smallest half side of the search region
     gate_scale: float = 3.0     # radii a confirming sighting may move between frames
     radius_gate: float = 0.5    # fraction (+2 px) the radius may change between sightings
-    start_margin: float = 0.5   # radii a new track's centre must lie inside the frame edges
+    weak_confirm_frames: int = 5  # frames in a row that confirm a new ball seen only weakly
+    edge_start_score: float = 0.97  # score a sighting cut by the frame edge needs to start one
 
     def __post_init__(self) -> None:
         problems = [error for error in (param.check(getattr(self, param.name))
@@ -83,10 +93,16 @@ TRACKER_TABLE: Table = from_dataclass(TrackerParams, {
                        'still count as the same ball', low=0.1, high=50.0),
     'radius_gate': dict(description='fraction (+2 px) by which the radius may change from the '
                         'last sighting and still count as the same ball', low=0.0, high=10.0),
-    'start_margin': dict(description='ball radii by which the centre of a sighting confirming '
-                         'a new track must lie inside every frame edge (a fragment of clutter '
-                         'cut by the edge fits a circle half outside the frame); a tracked '
-                         'ball may leave the frame', low=-1.0, high=5.0),
+    'weak_confirm_frames': dict(description='frames in a row a newly found ball seen only '
+                                'weakly (score below start_score) must be seen at consistent '
+                                'places and sizes before it is reported (a half-hidden ball is reported late, '
+                                'weak clutter that flickers not at all)', unit='frames', low=1,
+                                high=60),
+    'edge_start_score': dict(description='score a sighting whose circle reaches past the frame '
+                             'edge needs to count towards a new track at all (a fragment of '
+                             'clutter cut by the edge fits a large circle); a tracked ball may '
+                             'leave the frame',
+                             low=0.0, high=1.0),
 })
 
 
@@ -113,21 +129,22 @@ class BallTracker:
         return (int(ball.x - half), int(ball.y - half), int(np.ceil(ball.x + half)),
                 int(np.ceil(ball.y + half)))
 
-    def _can_start(self, ball: Ball) -> bool:
-        """A sighting strong enough, and far enough inside the frame, to start a track."""
-        margin = self.params.start_margin * ball.radius
+    def _cut(self, ball: Ball) -> bool:
+        """Whether the sighting's circle reaches past the frame edge."""
         width, height = self.detector.params.frame_size
-        return (ball.score >= self.params.start_score and margin <= ball.x <= width - margin
-                and margin <= ball.y <= height - margin)
+        r = ball.radius
+        return ball.x - r < 0 or ball.y - r < 0 or ball.x + r > width or ball.y + r > height
 
     def _same(self, ball: Ball, last: Ball | None) -> bool:
         """Whether a sighting is consistent in place and size with the previous one."""
         if last is None:
             return False
-        reach = max(ball.radius, last.radius)
+        # The gate scales with the previous sighting's radius (a large circle fitted to
+        # clutter must not widen it); the size gate with the larger of the two.
         return bool(np.hypot(ball.x - last.x, ball.y - last.y)
-                    <= self.params.gate_scale * reach + 4.0) and abs(
-            ball.radius - last.radius) <= self.params.radius_gate * reach + 2.0
+                    <= self.params.gate_scale * last.radius + 4.0) and abs(
+            ball.radius - last.radius) <= self.params.radius_gate * max(
+                ball.radius, last.radius) + 2.0
 
     def _miss(self) -> None:
         """A frame without a sighting of the tracked ball."""
@@ -162,13 +179,17 @@ class BallTracker:
             # flash of clutter elsewhere must not end it) and the new sighting must be
             # confirmed like any new ball before it replaces the track.
             self._miss()
-        if not self._can_start(ball):
-            # Too weak, or too far out of the frame, to start a track: as if not seen.
+        if self._cut(ball) and ball.score < self.params.edge_start_score:
+            # A fragment cut by the frame edge fits a large circle (clutter along the edge):
+            # a new track starts there only on complete evidence; a ball entering the frame
+            # is confirmed once its circle lies inside or its evidence is complete.
             self._candidate, self._streak = None, 0
             return None
         self._streak = self._streak + 1 if self._same(ball, self._candidate) else 1
         self._candidate = ball
-        if self._streak < self.params.confirm_frames:
+        needed = (self.params.confirm_frames if ball.score >= self.params.start_score
+                  else max(self.params.weak_confirm_frames, self.params.confirm_frames))
+        if self._streak < needed:
             return None
         self._last, self._misses, self.tracking = ball, 0, True
         self._candidate, self._streak = None, 0

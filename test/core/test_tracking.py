@@ -65,7 +65,8 @@ def test_a_second_ball_elsewhere_is_found_when_the_first_leaves() -> None:
 
 @pytest.mark.parametrize('kwargs', [{'confirm_frames': 0}, {'roi_scale': 0.5},
                                     {'max_misses': -1}, {'gate_scale': float('nan')},
-                                    {'start_score': 1.5}, {'radius_gate': -0.1}])
+                                    {'start_score': 1.5}, {'radius_gate': -0.1},
+                                    {'weak_confirm_frames': 0}, {'edge_start_score': -0.1}])
 def test_invalid_tracker_params_are_rejected(kwargs: dict) -> None:
     with pytest.raises(ValueError, match='invalid TrackerParams'):
         TrackerParams(**kwargs)
@@ -99,39 +100,58 @@ def test_no_ball_is_reported_where_the_real_ball_is_hidden_behind_foliage_clutte
     xs = [balls[i].x for i in range(36, 51)]
     assert all(b is not None for b in balls[36:51]) and all(np.diff(xs) < 0)
     # Without the rule (every accepted sighting reported at once) the foliage is reported.
-    bare = _clip_run(TrackerParams(confirm_frames=1, start_score=0.0, start_margin=-1.0,
-                                   radius_gate=10.0))
+    bare = _clip_run(TrackerParams(confirm_frames=1, start_score=0.0, weak_confirm_frames=1,
+                                   edge_start_score=0.0, radius_gate=10.0))
     assert sum(bare[i] is not None for i in HIDDEN) >= 4
 
 
-def _bitten(x: float, seed: int, sector_deg: int = 150) -> np.ndarray:
-    """A ball with a sector cut away (score about 0.3: accepted, but weak)."""
-    frame, bg = scene(x, 110, 16, seed=seed), background(seed)
+def _bitten(x: float, seed: int, sector_deg: int = 150, y: int = 110,
+            radius: int = 16) -> np.ndarray:
+    """A ball with a sector cut away (150 degrees: score about 0.3, accepted but weak)."""
+    frame, bg = scene(x, y, radius, seed=seed), background(seed)
     cut = np.zeros(frame.shape[:2], np.uint8)
-    cv2.ellipse(cut, (int(x), 110), (20, 20), 0, 0, sector_deg, 255, -1)
+    cv2.ellipse(cut, (int(x), y), (radius + 4,) * 2, 0, 0, sector_deg, 255, -1)
     frame[cut > 0] = bg[cut > 0]
     return frame
 
 
-def test_a_weak_sighting_does_not_start_a_track_but_keeps_one() -> None:
+def test_a_weak_sighting_needs_more_frames_to_start_a_track_but_keeps_one() -> None:
     detector = BallDetector(DetectorParams())
+    params = TrackerParams()
     weak = detector.detect(_bitten(150, 0))
-    assert weak is not None and weak.score < TrackerParams().start_score
-    # Clutter that stays, as weak as this, is never reported ...
+    assert weak is not None and weak.score < params.start_score
+    # Clutter as weak as this that flickers (here: seen 4 frames, then gone) is never reported
     tracker = BallTracker(detector)
-    assert all(tracker.update(_bitten(150, seed)) is None for seed in range(6))
-    # ... while a ball that started strong is kept through weak frames (half hidden, say).
+    for _ in range(2):
+        assert all(tracker.update(_bitten(150, seed)) is None
+                   for seed in range(params.weak_confirm_frames - 1))
+        assert tracker.update(background(9)) is None
+    # ... one that stays is reported from its weak_confirm_frames-th frame on.
+    balls = [tracker.update(_bitten(150, seed)) for seed in range(params.weak_confirm_frames)]
+    assert all(b is None for b in balls[:-1]) and balls[-1] is not None
+    # A ball that started strong is kept through weak frames (half hidden, say).
+    tracker = BallTracker(detector)
     assert tracker.update(scene(150, 110, 16, seed=7)) is None
     assert tracker.update(scene(152, 110, 16, seed=8)) is not None
     kept = [tracker.update(_bitten(154 + 2 * s, 10 + s)) for s in range(4)]
-    assert all(b is not None and b.score < TrackerParams().start_score for b in kept)
+    assert all(b is not None and b.score < params.start_score for b in kept)
 
 
 def test_a_fragment_cut_by_the_frame_edge_does_not_start_a_track() -> None:
-    tracker = BallTracker(BallDetector(DetectorParams()))
-    # A disc half outside the top edge, steady for several frames: never reported.
-    assert all(tracker.update(scene(160, 2, 26, seed=s)) is None for s in range(4))
-    # A ball tracked inside the frame is followed out across the edge.
-    tracker = BallTracker(BallDetector(DetectorParams()))
-    balls = [tracker.update(scene(160, y, 26, seed=s)) for s, y in enumerate((80, 60, 40, 20, 4))]
-    assert balls[0] is None and all(b is not None for b in balls[1:])
+    detector = BallDetector(DetectorParams())
+    params = TrackerParams()
+    cut = detector.detect(_bitten(160, 0, sector_deg=60, y=8, radius=24))
+    inside = detector.detect(_bitten(160, 0, sector_deg=60))
+    assert cut is not None and params.start_score <= cut.score < params.edge_start_score
+    assert inside is not None and inside.score >= params.start_score
+    # Inside the frame this sighting is strong: reported from the second frame ...
+    tracker = BallTracker(detector)
+    assert [tracker.update(_bitten(160, s, sector_deg=60)) is None for s in range(2)] == [
+        True, False]
+    # ... cut by the top edge it never starts a track, however long it stays.
+    tracker = BallTracker(detector)
+    assert all(tracker.update(_bitten(160, s, sector_deg=60, y=8, radius=24)) is None
+               for s in range(params.weak_confirm_frames + 2))
+    # A ball with full evidence (score 1) cut by the edge starts at once, as in the simulator.
+    tracker = BallTracker(detector)
+    assert [tracker.update(scene(160, 6, 20, seed=s)) is None for s in range(2)] == [True, False]

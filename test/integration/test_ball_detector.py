@@ -73,6 +73,13 @@ class DetectorProbe:
         found = mine()
         return self.closes[-1].data, (found[-1] if found else None)
 
+    def send_steady(self, frame: np.ndarray) -> tuple[bool, PointStamped | None]:
+        """Publish a frame twice, as a camera showing a still scene would, and return the
+        answer to the second: a newly found ball is reported from its second frame on
+        (confirm_frames: 2 in the shipped config)."""
+        self.send(frame)
+        return self.send(frame)
+
 
 def start_detector(ros: RosHarness):
     return ros.start('follower_perception', 'ball_detector',
@@ -84,7 +91,8 @@ def test_detector_reports_x_angle_and_close_flag(ros: RosHarness) -> None:
     probe = DetectorProbe(ros)
     for x, radius, expect_close in [(50, 14, False), (160, 15, False), (270, 13, False),
                                     (165, 40, True)]:
-        close, detection = probe.send(frame_with_ball(x, radius=radius, seed=x))
+        probe.send(frame_with_ball(x, radius=radius, seed=x))
+        close, detection = probe.send(frame_with_ball(x, radius=radius, seed=x + 1))
         assert detection is not None, f'ball at x={x} r={radius} not reported'
         assert abs(detection.point.x - x) <= 3.0, f'x_angle {detection.point.x}, true {x}'
         assert abs(detection.point.y - 120) <= 3.0
@@ -100,7 +108,7 @@ def test_close_threshold_changes_at_run_time(ros: RosHarness) -> None:
     start_detector(ros)
     probe = DetectorProbe(ros)
     frame = frame_with_ball(120, radius=18)
-    close, detection = probe.send(frame)
+    close, detection = probe.send_steady(frame)
     assert detection is not None and close is False
 
     results = ros.set_parameters('/ball_detector', {'close_radius_px': 12.0})
@@ -131,7 +139,7 @@ def test_malformed_image_is_skipped_and_debug_image_is_annotated(ros: RosHarness
     assert 'malformed image' in process.output()
     assert len(probe.closes) == count, 'a malformed image must not be processed'
 
-    close, detection = probe.send(frame_with_ball(160, radius=40))
+    close, detection = probe.send_steady(frame_with_ball(160, radius=40))
     assert process.returncode is None, process.output()
     assert close is True and detection is not None
     # The node may process a frame before it has matched our debug subscription: resend.
