@@ -32,8 +32,11 @@ ball_detector:
     max_hough: 2
     frame_width: 320
     frame_height: 240
-    confirm_frames: 1
+    confirm_frames: 2
+    start_score: 0.45
     max_misses: 3
     roi_scale: 3.0
     roi_min: 24
-    gate_scale: 2.0
+    gate_scale: 3.0
+    radius_gate: 0.5
+    start_margin: 0.5

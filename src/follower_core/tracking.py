@@ -95,8 +95,9 @@ TRACKER_TABLE: Table = from_dataclass(TrackerParams, {
                         'last sighting and still count as the same ball', low=0.0, high=10.0),
     'weak_confirm_frames': dict(description='frames in a row a newly found ball seen only '
                                 'weakly (score below start_score) must be seen at consistent '
-                                'places and sizes before it is reported (a half-hidden ball is reported late, '
-                                'weak clutter that flickers not at all)', unit='frames', low=1,
+                                'places and sizes before it is reported (a half-hidden ball is '
+                                'reported late, weak clutter that flickers not at all)',
+                                unit='frames', low=1,
                                 high=60),
     'edge_start_score': dict(description='score a sighting whose circle reaches past the frame '
                              'edge needs to count towards a new track at all (a fragment of '
