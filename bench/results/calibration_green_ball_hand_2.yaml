@@ -39,4 +39,5 @@ ball_detector:
     roi_min: 24
     gate_scale: 3.0
     radius_gate: 0.5
-    start_margin: 0.5
+    weak_confirm_frames: 5
+    edge_start_score: 0.97

@@ -80,13 +80,21 @@ class BallDetectorNode(Node):
         return None
 
     def _apply(self, values: dict[str, Any], changed: set[str]) -> None:
-        """Rebuild the detector (and the tracker, which forgets its track) from the values."""
+        """Rebuild the detector and the tracker from the values. The tracker keeps its track
+        (a tuning change must not make a tracked ball vanish until it is confirmed again)
+        unless the frame size changed (its coordinates would no longer hold)."""
         params = DetectorParams.from_dict({k: v for k, v in values.items()
                                            if k in DETECTOR_NAMES})
+        tracker_params = TrackerParams(**{k: v for k, v in values.items()
+                                          if k in TRACKER_NAMES})
+        old = getattr(self, 'tracker', None)
         self.detector = BallDetector(params)
-        self.tracker = (BallTracker(self.detector, TrackerParams(
-            **{k: v for k, v in values.items() if k in TRACKER_NAMES}))
-            if values['track'] else None)
+        if not values['track']:
+            self.tracker = None
+        elif old is not None and old.detector.params.frame_size == params.frame_size:
+            old.detector, old.params = self.detector, tracker_params
+        else:
+            self.tracker = BallTracker(self.detector, tracker_params)
 
     # -- frames ----------------------------------------------------------------------------
     def _on_image(self, message: Image) -> None:

@@ -142,13 +142,19 @@ def test_malformed_image_is_skipped_and_debug_image_is_annotated(ros: RosHarness
     close, detection = probe.send_steady(frame_with_ball(160, radius=40))
     assert process.returncode is None, process.output()
     assert close is True and detection is not None
-    # The node may process a frame before it has matched our debug subscription: resend.
+
+    def red_pixels(message: Image) -> int:
+        annotated = image_to_array(message.data, message.height, message.width,
+                                   message.encoding, message.step)
+        return int(np.all(annotated.astype(int) == (0, 0, 255), axis=2).sum())
+
+    def circled() -> bool:
+        return any(red_pixels(m) > 100 for m in debug)
+    # The node may process a frame before it has matched our debug subscription: resend. (The
+    # first frame of a new ball is not reported yet, confirm_frames 2, so it is not circled.)
     for _ in range(5):
-        if ros.spin_until(lambda: bool(debug), 1.0):
+        if ros.spin_until(circled, 1.0):
             break
         probe.send(frame_with_ball(160, radius=40))
     assert debug, 'no /ball/debug_image while subscribed\n' + ros.process_outputs()
-    annotated = image_to_array(debug[-1].data, debug[-1].height, debug[-1].width,
-                               debug[-1].encoding, debug[-1].step)
-    red = np.all(annotated.astype(int) == (0, 0, 255), axis=2)
-    assert red.sum() > 100, 'the close ball is not circled in red'
+    assert max(red_pixels(m) for m in debug) > 100, 'the close ball is not circled in red'
