@@ -74,10 +74,10 @@ class TrackerParams:
 
 # The tracker's parameters (the ball_detector node declares them from here); every row is live.
 TRACKER_TABLE: Table = from_dataclass(TrackerParams, {
-    'confirm_frames': dict(description='frames in a row a newly found ball must be seen at '
-                           'consistent places and sizes, scoring at least start_score, before '
-                           'it is reported (1 = at once; 2 rejects clutter that flickers, at '
-                           'one frame of delay)', unit='frames', low=1, high=30),
+    'confirm_frames': dict(description='frames in a row a newly found ball scoring at least '
+                           'start_score must be seen at consistent places and sizes before it '
+                           'is reported (1 = at once; 2 rejects clutter that flickers, at one '
+                           'frame of delay)', unit='frames', low=1, high=30),
     'start_score': dict(description='score (fill x outline) every sighting confirming a new '
                         'track needs; a tracked ball is kept down to min_score (clutter that '
                         'stays, e.g. a yellow leaf patch, scores too low to start a track)',
