@@ -52,7 +52,7 @@ class TrackerParams:
     """Thresholds of :class:`BallTracker`, validated on construction."""
 
     confirm_frames: int = 2     # frames in a row a new ball must be seen before it is reported
-    start_score: float = 0.45   # score each of those sightings needs (tracks start strong)
+    start_score: float = 0.45   # score below which a new ball needs weak_confirm_frames
     max_misses: int = 3         # frames without a sighting after which the track is dropped
     roi_scale: float = 3.0      # half side of the search region in ball radii
     roi_min: int = 24           # px, smallest half side of the search region
