@@ -210,7 +210,7 @@ class RosHarness:
                        for p in self.processes)
 
     def set_parameters(self, node_name: str, values: dict[str, Any],
-                       timeout: float = 15.0) -> list:
+                       timeout: float = 30.0) -> list:
         """Call <node>/set_parameters; return the SetParametersResult list."""
         from rcl_interfaces.srv import SetParameters
         client = self.node.create_client(SetParameters, f'{node_name}/set_parameters')
@@ -219,8 +219,15 @@ class RosHarness:
         request = SetParameters.Request()
         request.parameters = [Parameter(name, value=value).to_parameter_msg()
                               for name, value in values.items()]
-        future = client.call_async(request)
-        assert self.spin_until(future.done, timeout), 'set_parameters call timed out'
+        # The service counts as ready once its request topic is matched; the reply topic may
+        # match later (seconds when the cores are busy) and a reply sent before is lost. Setting
+        # parameters is idempotent, so the request is sent again, up to three times.
+        for _ in range(3):
+            future = client.call_async(request)
+            if self.spin_until(future.done, timeout / 3):
+                break
+            client.remove_pending_request(future)
+        assert future.done(), 'set_parameters call timed out'
         self.node.destroy_client(client)
         return list(future.result().results)
 

@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import time
 from collections.abc import Callable
-from types import TracebackType
+from types import FrameType, TracebackType
 from typing import Any
 
 import rclpy
@@ -71,8 +72,10 @@ def full_topic_name(name: str) -> str:
 class CliNode:
     """A hidden node ('_ros2cli_<pid>') in its own context on the environment's ROS_DOMAIN_ID.
 
-    Use as a context manager; it shuts the context down on exit. Signal handling is left to
-    Python so that Ctrl-C raises KeyboardInterrupt, which the CLI turns into a quiet exit.
+    Use as a context manager; it shuts the context down on exit. Ctrl-C only sets a flag,
+    checked after every spin: a KeyboardInterrupt raised by Python's own handler can land in
+    rclpy's executor code, which may swallow it (seen under load: the command ran on), so the
+    interrupt is raised here, between spins, and the CLI turns it into a quiet exit.
     """
 
     def __init__(self, use_sim_time: bool = False) -> None:
@@ -84,6 +87,16 @@ class CliNode:
             start_parameter_services=False, enable_rosout=False)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._interrupted = False
+        signal.signal(signal.SIGINT, self._on_sigint)
+
+    def _on_sigint(self, signum: int, frame: FrameType | None) -> None:
+        self._interrupted = True
+
+    def _spin(self, timeout: float) -> None:
+        self.executor.spin_once(timeout_sec=timeout)
+        if self._interrupted:
+            raise KeyboardInterrupt
 
     def __enter__(self) -> CliNode:
         return self
@@ -99,12 +112,12 @@ class CliNode:
 
     # -- spinning -------------------------------------------------------------------------
     def spin_once(self, timeout: float = 0.05) -> None:
-        self.executor.spin_once(timeout_sec=timeout)
+        self._spin(timeout)
 
     def spin_for(self, seconds: float) -> None:
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=min(0.05, max(0.0, end - time.monotonic())))
+            self._spin(min(0.05, max(0.0, end - time.monotonic())))
 
     def spin_until(self, predicate: Callable[[], Any], timeout: float) -> Any:
         """Spin until predicate() is truthy or timeout (s) passes; return its last value."""
@@ -113,7 +126,7 @@ class CliNode:
             result = predicate()
             if result or time.monotonic() >= end:
                 return result
-            self.executor.spin_once(timeout_sec=0.05)
+            self._spin(0.05)
 
     def settle_endpoints(self, topic: str, timeout: float) -> None:
         """Spin until the topic's publisher and subscription counts have been unchanged for
@@ -146,7 +159,7 @@ class CliNode:
             others = bool(snapshot[0])
             if now - start >= timeout or (others and now - last_change >= SETTLE_TIME):
                 return
-            self.executor.spin_once(timeout_sec=0.05)
+            self._spin(0.05)
 
     # -- graph ----------------------------------------------------------------------------
     def own_name(self) -> str:
