@@ -19,13 +19,13 @@ end=$(date +%s)
 load=$(cut -d' ' -f1-3 /proc/loadavg)
 summary=$(grep -E "^(=+ )?[0-9]+ (passed|failed)" /tmp/follower_test_under_load.log | tail -1)
 mkdir -p bench/results
-python - "$rc" "$((end - start))" "$load" "$summary" "$(nproc)" <<'PY'
+python - "$rc" "$((end - start))" "$load" "$summary" "$(nproc)" "$(git rev-parse --short HEAD)" <<'PY'
 import json
 import sys
-rc, wall, load, summary, cores = sys.argv[1:]
+rc, wall, load, summary, cores, commit = sys.argv[1:]
 out = {'what': 'README test command with two busy-loop processes, one per core',
        'exit_status': int(rc), 'wall_s': int(wall), 'load_average_1_5_15': load,
-       'pytest_summary': summary.strip('= '), 'cores': int(cores)}
+       'pytest_summary': summary.strip('= '), 'cores': int(cores), 'commit': commit}
 json.dump(out, open('bench/results/test_under_load.json', 'w'), indent=2)
 print(json.dumps(out, indent=2))
 PY
