@@ -55,7 +55,8 @@ import collections
 import dataclasses
 import math
 
-from follower_core.parameters import Param, Table, table
+from follower_core.hardware_params import MOTOR_TABLE
+from follower_core.parameters import Param, Table, defaults, table
 
 # Below this heading change (rad) the arc formula divides by nearly zero; the midpoint rule
 # agrees with it to O(da**2 * D_c), far below a tick there.
@@ -68,7 +69,8 @@ TICK_SLACK = 1          # ticks: a reading is quantised to one tick either way
 SPEED_ESTIMATES = ('observer', 'ticks')
 DEFAULT_SPEED_ESTIMATE = 'observer'
 DEFAULT_MOTOR_TIME_CONSTANT = 0.06      # s, the wheels' lag (the simulator's motors)
-DEFAULT_WHEEL_COMMAND_TIMEOUT = 0.5     # s, the motor_driver's command_timeout
+# s: the motor driver stops the wheels after its command_timeout, so the observer assumes it too
+DEFAULT_WHEEL_COMMAND_TIMEOUT = defaults(MOTOR_TABLE)['command_timeout']
 
 # The odometry node's own parameters; every row is live (read where it is used, the velocity
 # window resized at once).
