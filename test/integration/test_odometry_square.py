@@ -47,6 +47,7 @@ def test_odometry_follows_a_driven_square_within_5_percent_of_the_path(ros: RosH
     ros.wait_for_subscribers(cmd)
     ros.wait_for_messages(odom, 2, timeout=30.0)
     ros.wait_for_messages(truth, 1, timeout=30.0)
+    ros.wait_for_messages(clock, 1, timeout=30.0)    # /clock may match after /odom
 
     def sim_now() -> float:
         return clock[-1].clock.sec + clock[-1].clock.nanosec * 1e-9
