@@ -32,6 +32,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--seed', type=int, default=-1, help='-1: the scenario\'s own seed')
     parser.add_argument('--duration', type=float, default=-1.0, metavar='SECONDS',
                         help='simulated seconds to run (default -1: the scenario\'s duration)')
+    parser.add_argument('--end-at-rest', type=float, default=0.0, metavar='SECONDS',
+                        help='end the run once the ball has stopped and the robot has rested '
+                             'at it for this long (default 0: the full duration)')
     parser.add_argument('--model', default='', help='planner model file (default: shipped)')
     parser.add_argument('--output', default='',
                         help='folder for summary.json and topdown.avi '
@@ -43,6 +46,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error('--real-time-factor must be positive')
     if args.duration != -1.0 and not args.duration > 0:
         parser.error('--duration must be positive (or -1 for the scenario\'s own)')
+    if not 0.0 <= args.end_at_rest <= 3600.0:
+        parser.error('--end-at-rest must be between 0 and 3600 s')
     return args
 
 
@@ -68,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
     summary_file = output / 'summary.json'
     try:
         specs = sim_graph(args.scenario, real_time_factor=args.real_time_factor, seed=args.seed,
-                          duration=args.duration, model_path=args.model,
+                          duration=args.duration, end_at_rest=args.end_at_rest,
+                          model_path=args.model,
                           summary_file=str(summary_file),
                           video_file='' if args.no_video else str(output / 'topdown.avi'))
         specs = apply_launch_options(specs, args, topics=SIM_TOPICS, sim_time=True)

@@ -37,7 +37,7 @@ from follower_core.imaging import array_to_image_fields
 from follower_core.parameters import defaults
 from follower_core.robot import ROBOT_TABLE, RobotParams
 from follower_core.sim import World, load_scenario
-from follower_core.sim.evaluation import RunTracker, format_summary, run_summary
+from follower_core.sim.evaluation import RunTracker, ended_at_rest, format_summary, run_summary
 from follower_core.sim.node_parameters import SIM_WORLD_PARAMETERS, check_sim_world
 from follower_core.sim.pacing import RealTimePacer
 from follower_drivers.backends import SimCamera, SimMotor, SimSonar
@@ -87,6 +87,8 @@ class SimWorldNode(Node):
         self.topdown_publisher = self.create_publisher(Image, 'sim/topdown', QoSProfile(depth=2))
 
         self.tracker = RunTracker(self.world.robot_pose)
+        self._ball_end = None if self.scenario.ball is None else self.scenario.ball.path.end_time
+        self._rested = False               # ended early by end_at_rest
         self._finished_logged = False
         self._in_collision = False
         self._next_topdown = 0.0
@@ -121,6 +123,8 @@ class SimWorldNode(Node):
         if 'duration' in changed and self._finished_logged and \
                 self._duration_of(values) > self.world.time + 0.5 * self.dt:
             self._finished_logged = False       # a longer run: the world moves again
+            self._rested = False
+            self.tracker.rest_time = 0.0
 
     def _duration_of(self, values) -> float:
         return float(values['duration']) if values['duration'] > 0.0 \
@@ -138,8 +142,9 @@ class SimWorldNode(Node):
 
     @property
     def finished(self) -> bool:
-        """The run's duration is reached (half a step of tolerance for float sums)."""
-        return self.world.time >= self.duration - 0.5 * self.dt
+        """The run's duration is reached (half a step of tolerance for float sums), or the robot
+        rests at the stopped ball (end_at_rest)."""
+        return self._rested or self.world.time >= self.duration - 0.5 * self.dt
 
     # -- stepping ---------------------------------------------------------------------------
     def _on_timer(self) -> None:
@@ -170,6 +175,11 @@ class SimWorldNode(Node):
             pose = tuple(self.world.robot_pose)
             collision = self.world.collision
         self.tracker.step(self.dt, pose, collision)
+        hold = self.params['end_at_rest']
+        if 0.0 < hold <= self.tracker.rest_time + 1e-9:
+            with self.lock:
+                truth = self.world.ground_truth()
+            self._rested = ended_at_rest(truth, self.tracker, self._ball_end, hold)
         self._publish_clock()
         if self.tracker.steps % self.truth_every == 0:
             self._publish_truth()
@@ -245,7 +255,8 @@ class SimWorldNode(Node):
         """What a run achieved: the numbers of the final log line and of summary_file."""
         with self.lock:
             truth = self.world.ground_truth()
-        return run_summary(self.scenario.name, truth, self.tracker)
+        return run_summary(self.scenario.name, truth, self.tracker,
+                           end='at_rest' if self._rested else 'duration')
 
     def _finish(self) -> None:
         self._finished_logged = True

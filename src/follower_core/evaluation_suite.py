@@ -39,6 +39,7 @@ import numpy as np
 
 from follower_core.detection import DetectorParams
 from follower_core.sim import Scenario, load_scenario, random_scenario
+from follower_core.sim.evaluation import REST_SPEED
 from follower_core.sim.geometry import rect_corners
 
 SHIPPED_SCENARIOS = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
@@ -61,7 +62,6 @@ GENERATION_MAX_EPISODES = 50000
 RANDOM_SEED_OFFSET = 90000
 
 DISTANCE_TOLERANCE = 0.10    # m, |final distance - designed following distance|
-REST_SPEED = 0.03            # m/s, |final true v| below this counts as at rest
 LOST_LIMIT = 4.0             # s, longest stretch without a detection allowed in a success
 REACTION_ZONE = 0.8          # m, a sudden obstacle this close ahead needs a reaction ...
 CORRIDOR_HALF_WIDTH = 0.25   # m, ... when some of it is this close to the robot's heading line

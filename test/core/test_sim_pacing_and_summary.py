@@ -10,7 +10,7 @@ from follower_core.closed_loop import evaluate, run_episode
 from follower_core.parameters import defaults
 from follower_core.sim import World, parse_scenario
 from follower_core.sim.evaluation import (REACH_DISTANCE, RunTracker, ball_reached,
-                                          format_summary, run_summary)
+                                          ended_at_rest, format_summary, run_summary)
 from follower_core.sim.node_parameters import (SIM_WORLD_PARAMETERS, SIM_WORLD_TABLE,
                                                check_sim_world)
 from follower_core.sim.pacing import MAX_LAG_STEPS, RealTimePacer
@@ -83,6 +83,43 @@ def test_run_summary_reports_the_true_path_and_the_criterion():
     assert summary['collision_time'] == 0.0
     assert math.isnan(summary['final_ball_distance']) and summary['ball_reached'] is False
     assert 'ball_reached=False' in format_summary(summary)
+
+
+def _ball_world(ball_x: float) -> World:
+    return World(parse_scenario({
+        'name': 'rest', 'duration': 10.0, 'seed': 0,
+        'world': {'x_min': -0.5, 'x_max': 3.0, 'y_min': -1.0, 'y_max': 1.0},
+        'ball': {'path': {'waypoints': [[ball_x + 0.3, 0.0], [ball_x, 0.0]], 'speed': 0.3}}},
+        'test'))
+
+
+def _run(world: World, tracker: RunTracker, seconds: float, wheels: float = 0.0) -> None:
+    world.set_wheel_command(wheels, wheels)
+    for _ in range(round(seconds / 0.01)):
+        world.step(0.01)
+        tracker.step(0.01, world.robot_pose, world.collision)
+
+
+def test_a_run_ends_at_rest_only_at_the_stopped_ball_after_the_hold_time():
+    world = _ball_world(0.45)                    # the ball stops 1 s in, within reach
+    tracker = RunTracker(world.robot_pose)
+    ball_end = world.scenario.ball.path.end_time
+    _run(world, tracker, 0.8)
+    assert tracker.rest_time == pytest.approx(0.8)
+    assert not ended_at_rest(world.ground_truth(), tracker, ball_end, 0.5)   # ball still moving
+    _run(world, tracker, 0.6)
+    assert ended_at_rest(world.ground_truth(), tracker, ball_end, 0.5)
+    assert not ended_at_rest(world.ground_truth(), tracker, ball_end, 0.0)   # 0: never early
+    _run(world, tracker, 0.2, wheels=6.0)        # driving: the rest starts again
+    assert tracker.rest_time == 0.0
+    assert not ended_at_rest(world.ground_truth(), tracker, ball_end, 0.5)
+    far = _ball_world(1.5)                       # at rest, but not within reach of the ball
+    far_tracker = RunTracker(far.robot_pose)
+    _run(far, far_tracker, 6.0)
+    assert not ended_at_rest(far.ground_truth(), far_tracker, far.scenario.ball.path.end_time,
+                             0.5)
+    summary = run_summary('rest', world.ground_truth(), tracker, end='at_rest')
+    assert summary['end'] == 'at_rest'
 
 
 def test_evaluate_counts_a_rest_at_the_ball_by_the_same_reach_distance():

@@ -7,7 +7,7 @@ import pytest
 
 from follower_core import evaluation_suite as suite
 from follower_core.sim import Obstacle, World
-from follower_core.sim.geometry import convex_overlap, rect_corners
+from follower_core.sim.geometry import ConvexSet, convex_distance, convex_overlap, rect_corners
 from follower_core.sim.perturbations import PERTURBATIONS, perturb
 from follower_core.sim.scenario_checks import ball_path_clearance, outside_world
 from follower_core.sim.scenario_model import Arena, Scenario, stopping_distance
@@ -174,3 +174,18 @@ def test_the_person_walks_with_the_ball_and_is_an_obstacle():
         assert math.dist(person.centre_at(t), ball[:2]) == pytest.approx(0.2)
     world = World(perturb(scenario, 'person'))
     assert any(o.name == 'person' for o, _ in world.active_obstacles())
+
+
+def test_convex_set_answers_as_the_one_off_overlap_and_distance_queries():
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        others = np.array([rect_corners(*rng.uniform(-1, 1, 2), *rng.uniform(0.02, 1.5, 2),
+                                        rng.uniform(-3, 3)) for _ in range(rng.integers(1, 7))])
+        robot = rect_corners(*rng.uniform(-1, 1, 2), *rng.uniform(0.05, 0.4, 2),
+                             rng.uniform(-3, 3))
+        distance, overlap = ConvexSet(others).distance(robot)
+        assert np.array_equal(overlap, convex_overlap(robot, others))
+        assert np.allclose(distance, convex_distance(robot, others), atol=1e-12)
+    touching = ConvexSet(rect_corners(0.5, 0.0, 0.2, 0.2, 0.0)[None])
+    assert not touching.overlap(rect_corners(0.0, 0.0, 0.8, 0.2, 0.0))[0]    # contact only
+    assert touching.overlap(rect_corners(0.01, 0.0, 0.8, 0.2, 0.0))[0]

@@ -35,22 +35,6 @@ REAL_VIDEO = ROOT / 'test' / 'data' / 'real_video' / 'yellow_ball_rolling.mp4'  
 
 pytestmark = pytest.mark.ros
 
-# Tests that run a whole graph of node processes on the wall clock (sim_world at real time):
-# on two test workers they share one worker and run one after the other, so two such graphs
-# never compete for the two cores (scripts/run_tests.sh runs pytest-xdist with --dist
-# loadgroup); the other worker runs the rest meanwhile.
-WHOLE_GRAPH_MODULES = frozenset({
-    'test_follow_scenarios', 'test_ros2_cli', 'test_bags', 'test_hardware_graph',
-    'test_namespaces', 'test_odometry_square', 'test_launcher', 'test_foxglove'})
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Put the whole-graph tests in one xdist group (see WHOLE_GRAPH_MODULES)."""
-    for item in items:
-        if item.path.stem in WHOLE_GRAPH_MODULES:
-            item.add_marker(pytest.mark.xdist_group('whole_graph'))
-
-
 _test_counter = itertools.count()
 # Domains 1..230 are valid for Fast DDS. The base comes from the test command (one per run) or,
 # when pytest is started by hand, from the process id, so concurrent runs rarely collide.

@@ -17,6 +17,7 @@ from std_msgs.msg import Bool
 
 from conftest import RosHarness
 
+END_AT_REST = 3.0      # s at rest at the stopped ball that end a run (the rest is idle time)
 SCENARIOS = ['env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
              'ball_behind_obstacle']
 
@@ -29,7 +30,8 @@ def test_robot_follows_the_ball_and_rests_at_it_without_touching_anything(
     truth = ros.subscribe('/sim/ground_truth/odom', Odometry)
     run = ros.start('follower_bringup', 'sim',
                     args=('--scenario', scenario, '--real-time-factor', '1.0',
-                          '--output', str(output), '--no-video'))
+                          '--end-at-rest', str(END_AT_REST), '--output', str(output),
+                          '--no-video'))
     ros.spin_until(lambda: run.returncode is not None, 240.0)
     assert run.returncode == 0, run.output()[-6000:]
     summary = json.loads((output / 'summary.json').read_text())
@@ -42,6 +44,7 @@ def test_robot_follows_the_ball_and_rests_at_it_without_touching_anything(
     assert summary['collisions'] == 0, context
     assert summary['path_length'] > 1.0, context            # it really followed the ball
     assert summary['ball_reached'], context                 # ends within reach of the ball
+    assert summary['end'] == 'at_rest', context             # and stayed there, at rest
     assert close_flags and all(flag.data for flag in close_flags[-5:]), \
         'the detector does not show the red (close) circle at the end'
     final = truth[-1].twist.twist

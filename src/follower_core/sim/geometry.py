@@ -77,6 +77,65 @@ def convex_distance(poly: np.ndarray, others: np.ndarray) -> np.ndarray:
     return distance
 
 
+class ConvexSet:
+    """Convex polygons (n, m, 2) with their edges and separating axes computed once, for the
+    many overlap and distance queries of one moving polygon against them.
+
+    The world asks, at every physics sub-step, whether the robot's footprint overlaps anything
+    and how far it is from it, while the obstacles rarely move: :func:`convex_overlap` and
+    :func:`convex_distance` redo the obstacles' half of the work each time. The answers are the
+    same (a polygon touching another does not overlap it).
+    """
+
+    def __init__(self, polygons: np.ndarray) -> None:
+        self.polygons = np.asarray(polygons, dtype=float).reshape(-1, polygons.shape[-2], 2)
+        self.starts, self.ends = polygon_edges(self.polygons)                # (n, m, 2)
+        self._edges = self.ends - self.starts
+        self._edge_sq = np.maximum(np.sum(self._edges * self._edges, axis=-1), 1e-18)
+        normals = np.stack([-self._edges[..., 1], self._edges[..., 0]], axis=-1)
+        self._normals = normals / (np.linalg.norm(normals, axis=-1, keepdims=True) + 1e-18)
+        projection = np.einsum('nad,nmd->nam', self._normals, self.polygons)
+        self._own_min, self._own_max = projection.min(axis=-1), projection.max(axis=-1)
+
+    def __len__(self) -> int:
+        return self.polygons.shape[0]
+
+    def overlap(self, poly: np.ndarray) -> np.ndarray:
+        """True (n,) where the convex polygon (k, 2) overlaps each polygon (SAT test)."""
+        if len(self) == 0:
+            return np.zeros(0, dtype=bool)
+        axes = np.roll(poly, -1, axis=0) - poly
+        normals = np.stack([-axes[:, 1], axes[:, 0]], axis=-1)
+        normals /= np.linalg.norm(normals, axis=-1, keepdims=True) + 1e-18    # (k, 2)
+        poly_own = poly @ normals.T                                             # (k, k)
+        others_on_poly = np.einsum('nmd,kd->nkm', self.polygons, normals)       # (n, k, m)
+        separated = np.any((others_on_poly.min(axis=-1) - poly_own.max(axis=0) >= -1e-9)
+                           | (poly_own.min(axis=0) - others_on_poly.max(axis=-1) >= -1e-9),
+                           axis=1)
+        poly_on_others = np.einsum('nad,kd->nak', self._normals, poly)         # (n, m, k)
+        separated |= np.any((self._own_min - poly_on_others.max(axis=-1) >= -1e-9)
+                            | (poly_on_others.min(axis=-1) - self._own_max >= -1e-9), axis=1)
+        return ~separated
+
+    def distance(self, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(distance (n,), overlap (n,)) between the convex polygon (k, 2) and each polygon;
+        the distance is 0 where they overlap."""
+        if len(self) == 0:
+            return np.zeros(0), np.zeros(0, dtype=bool)
+        # the polygon's vertices against the others' edges: (n, k, m)
+        ap = poly[None, :, None, :] - self.starts[:, None, :, :]
+        t = np.clip(np.sum(ap * self._edges[:, None], axis=-1) / self._edge_sq[:, None], 0.0,
+                    1.0)
+        d1 = np.linalg.norm(ap - t[..., None] * self._edges[:, None], axis=-1)
+        # the others' vertices against the polygon's edges: (n, m, k)
+        a0, a1 = polygon_edges(poly)
+        d2 = point_segment_distance(self.polygons[:, :, None, :], a0[None, None], a1[None, None])
+        distance = np.minimum(d1.min(axis=(1, 2)), d2.min(axis=(1, 2)))
+        overlap = self.overlap(poly)
+        distance[overlap] = 0.0
+        return distance, overlap
+
+
 def wedge_nearest_distance(apex: np.ndarray, heading: float, half_angle: float,
                            seg_a: np.ndarray, seg_b: np.ndarray) -> float:
     """Distance from ``apex`` to the nearest point of the segments (n, 2) inside a wedge.

@@ -21,6 +21,9 @@ SIM_WORLD_TABLE: Table = table(
           low=10.0, high=1000.0, read_only=True),
     Param('real_time_factor', 1.0, 'simulated seconds per wall-clock second; the run is '
           'slower when the CPU cannot keep up', low=0.1, high=100.0),
+    Param('end_at_rest', 0.0, 'end the run early once the ball has stopped and the robot has '
+          'been at rest within reach of it for this long; 0 = always run the full duration',
+          unit='s', low=0.0, high=3600.0),
     Param('exit_at_end', True, 'end the process (status 0) when the duration is reached; '
           'false: freeze the world and keep running'),
     Param('ground_truth_rate', 50.0, 'rate of the /sim/... ground-truth topics in simulated '

@@ -15,8 +15,8 @@ import numpy as np
 from follower_core.robot import RobotParams
 from follower_core.sim import sonar as sonar_model
 from follower_core.sim.camera import BallProjection, Box, Camera, Sphere
-from follower_core.sim.geometry import (convex_distance, convex_overlap, rect_corners,
-                                        segment_rect_entry)
+from follower_core.sim.geometry import (ConvexSet, convex_distance, convex_overlap,
+                                        rect_corners, segment_rect_entry)
 from follower_core.sim.robot_model import DiffDriveModel, arc_pose
 from follower_core.sim.scenario import Scenario, load_scenario
 from follower_core.sim.scenario_model import stopping_distance
@@ -80,6 +80,8 @@ class World:
         self._cache_key: tuple | None = None
         self._cache: np.ndarray | None = None
         self._checked_corners: np.ndarray | None = None
+        self._overlapping = False
+        self._solid_sets: tuple[np.ndarray, ConvexSet] | None = None
         self._solid_source: np.ndarray | None = None
         self._solid: np.ndarray | None = None
         self.collision_count = 0
@@ -149,19 +151,23 @@ class World:
                 self.model.add_rotation(rotation)    # standing still in an unchanged world
                 self.time = t_next
                 continue
+            solids = self._solid_set(corners)
+            if corners is not self._checked_corners:   # the world changed under the robot
+                self._overlapping = bool(np.any(solids.overlap(self.model.footprint(
+                    *self._pose))))
             self._checked_corners = corners
             new_pose = arc_pose(*self._pose, ground[0], ground[1], separation)
+            distances, overlaps = solids.distance(self.model.footprint(*new_pose))
             contact = False
-            if np.any(convex_overlap(self.model.footprint(*new_pose), corners)) and \
-                    not np.any(convex_overlap(self.model.footprint(*self._pose), corners)):
+            if np.any(overlaps) and not self._overlapping:
                 low, high = 0.0, 1.0
                 tiny = 0.5 ** _BISECTION_STEPS
                 first = arc_pose(*self._pose, tiny * ground[0], tiny * ground[1], separation)
-                pushing = bool(np.any(convex_overlap(self.model.footprint(*first), corners)))
+                pushing = bool(np.any(solids.overlap(self.model.footprint(*first))))
                 for _ in range(0 if pushing else _BISECTION_STEPS):   # already at contact
                     mid = 0.5 * (low + high)
                     trial = arc_pose(*self._pose, mid * ground[0], mid * ground[1], separation)
-                    if np.any(convex_overlap(self.model.footprint(*trial), corners)):
+                    if np.any(solids.overlap(self.model.footprint(*trial))):
                         high = mid
                     else:
                         low = mid
@@ -169,11 +175,12 @@ class World:
                 rotation = rotation * low
                 self.model.stall()
                 contact = True
+                distances, overlaps = solids.distance(self.model.footprint(*new_pose))
             self.model.add_rotation(rotation)
             self._pose = new_pose
             self.time = t_next
-            self._clearance = self._footprint_clearance(self.model.footprint(*new_pose),
-                                                        corners)
+            self._overlapping = bool(np.any(overlaps))
+            self._clearance = float(distances.min()) if len(distances) else math.inf
             self.min_clearance = min(self.min_clearance, self._clearance)
             contact = contact or self._clearance < CONTACT_TOLERANCE
             if contact and not self._in_contact:
@@ -350,6 +357,12 @@ class World:
             self._solid_source = obstacles
             self._solid = np.concatenate([obstacles, self._wall_corners], axis=0)
         return self._solid
+
+    def _solid_set(self, corners: np.ndarray) -> ConvexSet:
+        """:class:`ConvexSet` of ``corners``, built once per change of the solid world."""
+        if self._solid_sets is None or self._solid_sets[0] is not corners:
+            self._solid_sets = (corners, ConvexSet(corners))
+        return self._solid_sets[1]
 
     @staticmethod
     def _footprint_clearance(footprint: np.ndarray, corners: np.ndarray) -> float:
