@@ -117,9 +117,11 @@ class ConvexSet:
                             | (poly_on_others.min(axis=-1) - self._own_max >= -1e-9), axis=1)
         return ~separated
 
-    def distance(self, poly: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def distance(self, poly: np.ndarray, *,
+                 disjoint: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """(distance (n,), overlap (n,)) between the convex polygon (k, 2) and each polygon;
-        the distance is 0 where they overlap."""
+        the distance is 0 where they overlap. ``disjoint``: the caller knows that nothing
+        overlaps (e.g. it moved less than its last clearance), which skips the SAT test."""
         if len(self) == 0:
             return np.zeros(0), np.zeros(0, dtype=bool)
         # the polygon's vertices against the others' edges: (n, k, m)
@@ -131,6 +133,8 @@ class ConvexSet:
         a0, a1 = polygon_edges(poly)
         d2 = point_segment_distance(self.polygons[:, :, None, :], a0[None, None], a1[None, None])
         distance = np.minimum(d1.min(axis=(1, 2)), d2.min(axis=(1, 2)))
+        if disjoint:
+            return distance, np.zeros(len(self), dtype=bool)
         overlap = self.overlap(poly)
         distance[overlap] = 0.0
         return distance, overlap

@@ -81,6 +81,11 @@ class World:
         self._cache: np.ndarray | None = None
         self._checked_corners: np.ndarray | None = None
         self._overlapping = False
+        self._clearance_of: ConvexSet | None = None      # the solids self._clearance is to
+        config = scenario.robot_model                     # farthest footprint point from base
+        self._footprint_reach = math.hypot(abs(config.footprint_offset_x)
+                                           + 0.5 * config.footprint_length,
+                                           0.5 * config.footprint_width)
         self._solid_sets: tuple[np.ndarray, ConvexSet] | None = None
         self._solid_source: np.ndarray | None = None
         self._solid: np.ndarray | None = None
@@ -157,7 +162,14 @@ class World:
                     *self._pose))))
             self._checked_corners = corners
             new_pose = arc_pose(*self._pose, ground[0], ground[1], separation)
-            distances, overlaps = solids.distance(self.model.footprint(*new_pose))
+            # No point of the footprint moves further than the sweep: with more clearance than
+            # that (measured against these same solids) the new pose cannot overlap anything.
+            sweep = math.hypot(new_pose[0] - self._pose[0], new_pose[1] - self._pose[1]) + \
+                abs(new_pose[2] - self._pose[2]) * self._footprint_reach
+            disjoint = not self._overlapping and solids is self._clearance_of and \
+                self._clearance > 2.0 * sweep + 1e-6
+            distances, overlaps = solids.distance(self.model.footprint(*new_pose),
+                                                  disjoint=disjoint)
             contact = False
             if np.any(overlaps) and not self._overlapping:
                 low, high = 0.0, 1.0
@@ -181,6 +193,7 @@ class World:
             self.time = t_next
             self._overlapping = bool(np.any(overlaps))
             self._clearance = float(distances.min()) if len(distances) else math.inf
+            self._clearance_of = solids
             self.min_clearance = min(self.min_clearance, self._clearance)
             contact = contact or self._clearance < CONTACT_TOLERANCE
             if contact and not self._in_contact:
