@@ -38,27 +38,31 @@ from typing import Any
 
 import numpy as np
 
+from follower_core.camera_params import CAMERA_TABLE
 from follower_core.detection import BallDetector, DetectorParams
+from follower_core.hardware_params import MOTOR_TABLE, ULTRASONIC_TABLE
 from follower_core.kinematics import DiffDriveKinematics, limit_wheel_speeds
 from follower_core.odometry import EncoderOdometry
-from follower_core.pi_controller import VelocityPIController
-from follower_core.planner_config import GUARDED, WATCHDOG_PERIOD, LoopSettings
+from follower_core.parameters import defaults
+from follower_core.pi_controller import PI_TABLE, VelocityPIController
+from follower_core.planner_config import GUARDED, TIME_STEP, WATCHDOG_PERIOD, LoopSettings
 from follower_core.planning import PlanningLoop
 from follower_core.robot import RobotParams
 from follower_core.search import PHASES
 from follower_core.sim import Scenario, World, load_scenario
 from follower_core.sim.evaluation import REACH_DISTANCE
+from follower_core.sim.node_parameters import SIM_WORLD_TABLE
 
 # A policy maps the planner's feature row [left cm, right cm, x_angle px, close] to the
 # desired (v m/s, omega rad/s); a labeler has the same signature (it is never executed).
 Policy = Callable[[np.ndarray], tuple[float, float]]
 
-PHYSICS_RATE = 100.0     # Hz, sim_world physics_rate
-CAMERA_RATE = 15.0       # Hz, camera frame_rate
-SONAR_RATE = 10.0        # Hz, ultrasonic rate
-ENCODER_RATE = 50.0      # Hz, motor_driver encoder_rate (odometry follows it)
-CONTROL_RATE = 50.0      # Hz, pi_controller control_rate
-TIME_STEP = 0.5          # s, planner time_step (the paper's 0.5 s, section 5.6)
+# The node graph's rates: each node's default, from its parameter table.
+PHYSICS_RATE = defaults(SIM_WORLD_TABLE)['physics_rate']       # Hz, sim_world
+CAMERA_RATE = defaults(CAMERA_TABLE)['frame_rate']            # Hz, camera
+SONAR_RATE = defaults(ULTRASONIC_TABLE)['rate']               # Hz, ultrasonic
+ENCODER_RATE = defaults(MOTOR_TABLE)['encoder_rate']          # Hz, motor_driver (odometry too)
+CONTROL_RATE = defaults(PI_TABLE)['control_rate']             # Hz, pi_controller
 
 # Episode columns recorded once per planner step.
 STEP_FIELDS = ('time', 'x', 'y', 'theta', 'ball_distance', 'collision', 'clearance',
