@@ -56,6 +56,9 @@ from follower_core.sim.node_parameters import SIM_WORLD_TABLE
 # A policy maps the planner's feature row [left cm, right cm, x_angle px, close] to the
 # desired (v m/s, omega rad/s); a labeler has the same signature (it is never executed).
 Policy = Callable[[np.ndarray], tuple[float, float]]
+# Called at every camera frame with (time s, the world, the rendered BGR frame, the detector's
+# Ball or None, the (v, omega) command the loop holds): for videos and inspection.
+FrameHook = Callable[[float, World, np.ndarray, Any, tuple[float, float]], None]
 
 # The node graph's rates: each node's default, from its parameter table.
 PHYSICS_RATE = defaults(SIM_WORLD_TABLE)['physics_rate']       # Hz, sim_world
@@ -188,7 +191,8 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                 record: bool = True, robot: RobotParams | None = None,
                 detector: DetectorParams | None = None, time_step: float = TIME_STEP,
                 duration: float | None = None, sensor_timeout: float = 1.0,
-                trace: bool = False, guard: LoopSettings = GUARDED) -> Episode:
+                trace: bool = False, guard: LoopSettings = GUARDED,
+                on_frame: FrameHook | None = None) -> Episode:
     """Drive ``policy`` through ``scenario`` with the node graph's rates (module docstring).
 
     ``seed`` seeds the world (None: the scenario's) and, offset, the execution noise. The
@@ -199,7 +203,8 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
     noise goes in before the search and the safety layer, as a network's error would.
     ``UNGUARDED`` (follower_core.planner_config) is the loop of the demonstration recipe.
     ``record=False`` skips the per-step rows (evaluation only needs the summary); ``trace``
-    keeps the 50 Hz true pose and twist for plots.
+    keeps the 50 Hz true pose and twist for plots; ``on_frame`` (:data:`FrameHook`) sees every
+    camera frame and its detection.
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
@@ -277,7 +282,10 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
         # -- sensors sample the world at `now` ------------------------------------------------
         if now >= next_frame - 1e-9:
             next_frame += camera_period
-            ball = ball_detector.detect(world.render_camera())
+            frame = world.render_camera()
+            ball = ball_detector.detect(frame)
+            if on_frame is not None:
+                on_frame(now, world, frame, ball, desired)
             if ball is not None and inputs.update_ball(ball.x, now):
                 ball_seen_since_step = True
                 blind_travel = 0.0

@@ -33,6 +33,8 @@ def test_every_quoted_number_is_the_one_in_its_json_file(document):
     text = (ROOT / document).read_text(encoding='utf-8')
     quoted = NUMBER.findall(text)
     assert len(quoted) >= DOCUMENTS[document], f'{document} quotes too few sourced numbers'
+    assert len(quoted) == len(re.findall(r'<!--\s*json\b', text)), \
+        f'{document} has a json marker without file, path and fmt (it would go unchecked)'
     cache: dict[str, object] = {}
     for shown, file, path, fmt in quoted:
         if file not in cache:
