@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from follower_core.ball_detector_params import NODE_TABLE as DETECTOR_NODE_TABLE
 from follower_core.camera_params import CAMERA_TABLE
 from follower_core.detection import BallDetector, DetectorParams
 from follower_core.hardware_params import MOTOR_TABLE, ULTRASONIC_TABLE
@@ -52,6 +53,7 @@ from follower_core.search import PHASES
 from follower_core.sim import Scenario, World, load_scenario
 from follower_core.sim.evaluation import REACH_DISTANCE
 from follower_core.sim.node_parameters import SIM_WORLD_TABLE
+from follower_core.tracking import BallTracker, TrackerParams
 
 # A policy maps the planner's feature row [left cm, right cm, x_angle px, close] to the
 # desired (v m/s, omega rad/s); a labeler has the same signature (it is never executed).
@@ -66,6 +68,7 @@ CAMERA_RATE = defaults(CAMERA_TABLE)['frame_rate']            # Hz, camera
 SONAR_RATE = defaults(ULTRASONIC_TABLE)['rate']               # Hz, ultrasonic
 ENCODER_RATE = defaults(MOTOR_TABLE)['encoder_rate']          # Hz, motor_driver (odometry too)
 CONTROL_RATE = defaults(PI_TABLE)['control_rate']             # Hz, pi_controller
+NODE_TRACKS = defaults(DETECTOR_NODE_TABLE)['track']           # ball_detector: track frames
 
 # Episode columns recorded once per planner step.
 STEP_FIELDS = ('time', 'x', 'y', 'theta', 'ball_distance', 'collision', 'clearance',
@@ -192,7 +195,7 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                 detector: DetectorParams | None = None, time_step: float = TIME_STEP,
                 duration: float | None = None, sensor_timeout: float = 1.0,
                 trace: bool = False, guard: LoopSettings = GUARDED,
-                on_frame: FrameHook | None = None) -> Episode:
+                on_frame: FrameHook | None = None, track: bool | None = None) -> Episode:
     """Drive ``policy`` through ``scenario`` with the node graph's rates (module docstring).
 
     ``seed`` seeds the world (None: the scenario's) and, offset, the execution noise. The
@@ -204,7 +207,9 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
     ``UNGUARDED`` (follower_core.planner_config) is the loop of the demonstration recipe.
     ``record=False`` skips the per-step rows (evaluation only needs the summary); ``trace``
     keeps the 50 Hz true pose and twist for plots; ``on_frame`` (:data:`FrameHook`) sees every
-    camera frame and its detection.
+    camera frame and its detection. ``track`` (None: the ball_detector node's default, on)
+    runs the frames through the node's :class:`~follower_core.tracking.BallTracker`, as the
+    node does; False detects every frame on its own.
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
@@ -226,6 +231,10 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
     camera_period = 1.0 / CAMERA_RATE
 
     ball_detector = BallDetector(detector or DetectorParams())
+    if NODE_TRACKS if track is None else track:
+        find_ball = BallTracker(ball_detector, TrackerParams()).update
+    else:
+        find_ball = ball_detector.detect
     settings = dataclasses.replace(
         guard, time_step=float(time_step), sensor_timeout=float(sensor_timeout),
         safety=dataclasses.replace(guard.safety, max_linear_speed=robot.max_linear_speed,
@@ -283,7 +292,7 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
         if now >= next_frame - 1e-9:
             next_frame += camera_period
             frame = world.render_camera()
-            ball = ball_detector.detect(frame)
+            ball = find_ball(frame)
             if on_frame is not None:
                 on_frame(now, world, frame, ball, desired)
             if ball is not None and inputs.update_ball(ball.x, now):
