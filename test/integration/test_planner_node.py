@@ -260,12 +260,13 @@ def test_detections_outside_the_frame_or_nan_are_dropped(ros: RosHarness) -> Non
 
 def test_silent_sonars_stop_within_sensor_timeout_plus_50_ms_of_sim_time(
         ros: RosHarness) -> None:
-    """Sim time (/clock from the test): the planning step is 2 s, the sonars stop 0.2 s after
-    one; only a fast watchdog stops the robot 0.3 s (sensor_timeout) after the last range."""
+    """Sim time (/clock from the test): the planning step is 1 s, the sonars stop 0.2 s after
+    one; only a fast watchdog stops the robot 0.3 s (sensor_timeout) after the last range, long
+    before the next planning step (0.8 s after it)."""
     from rosgraph_msgs.msg import Clock
     cmd = ros.subscribe('/cmd_vel', Twist)
     clock = ros.publisher('/clock', Clock)
-    start_planner(ros, time_step=2.0, sensor_timeout=0.3, use_sim_time=True)
+    start_planner(ros, time_step=1.0, sensor_timeout=0.3, use_sim_time=True)
     inputs = Inputs(ros)
     inputs.wait_for_planner()
     ros.wait_for_subscribers(clock)
@@ -291,7 +292,7 @@ def test_silent_sonars_stop_within_sensor_timeout_plus_50_ms_of_sim_time(
     last_sonar = now[0]
     count = len(cmd)
     while not (len(cmd) > count and cmd[-1].linear.x == 0.0 and cmd[-1].angular.z == 0.0):
-        assert now[0] - last_sonar < 1.5, 'no stop before the next planning step'
+        assert now[0] - last_sonar < 0.75, 'no stop before the next planning step'
         tick(sonar=False)
     assert now[0] - last_sonar <= 0.3 + 0.05, now[0] - last_sonar
 
