@@ -67,6 +67,34 @@ def test_an_opaque_obstacle_hides_the_ball():
     assert truth.ball_in_view and not truth.ball_visible
 
 
+def test_a_ball_in_front_of_a_wide_box_is_drawn_over_it():
+    # The box stands behind the ball (its face at x = 0.85 m, the ball at 0.8 m), but its
+    # corner nearest to the camera is nearer than the ball's centre: a painter's sort by that
+    # distance hid the whole ball (the legs of the person carrying it, seen at an angle).
+    scenario = quiet_scenario(ball=static_ball(0.8, 0.3, 0.2), obstacles=[
+        {'centre': [0.95, 0.05], 'size': [0.2, 1.1], 'height': 0.9, 'colour': 'blue'}])
+    world = World(scenario)
+    frame = world.render_camera()
+    projection = world.project_ball()
+    assert projection.visible
+    assert yellow_mask(frame).sum() > 0.9 * math.pi * projection.r_px ** 2
+    # ... and the box is drawn too, around the ball
+    u, v = int(round(projection.x_px)), int(round(projection.y_px + 2 * projection.r_px))
+    blue, green, red = (int(c) for c in frame[v, u])
+    assert blue > 2 * red and blue > green
+
+
+def test_a_box_in_front_of_part_of_the_ball_still_covers_that_part():
+    # A post whose edge crosses the line of sight to the ball's left half, not its centre.
+    _, r = expected_pixel(1.0, 0.0, 0.2, 0.035)
+    scenario = quiet_scenario(ball=static_ball(1.0, 0.0, 0.2), obstacles=[
+        {'centre': [0.6, 0.03], 'size': [0.04, 0.04], 'height': 0.9}])
+    world = World(scenario)
+    drawn = yellow_mask(world.render_camera()).sum()
+    assert world.ground_truth().ball_visible
+    assert 0.1 * math.pi * r * r < drawn < 0.9 * math.pi * r * r
+
+
 def test_ball_outside_the_field_of_view_is_not_drawn_nor_visible():
     world = World(quiet_scenario(ball=static_ball(0.5, 1.0, 0.2)))   # 63 deg to the left
     assert yellow_mask(world.render_camera()).sum() == 0

@@ -168,7 +168,9 @@ class Camera:
                spheres: Sequence[Sphere], rng: np.random.Generator,
                sphere_behind: Sequence[Sequence[int]] = ()) -> np.ndarray:
         """Draw one frame. ``sphere_behind[i]`` lists the boxes that stand in front of sphere i
-        (the world's line-of-sight test), so the sphere is painted before them."""
+        (the world's line-of-sight test), so the sphere is painted before them and after
+        every other box (those are behind it or beside it in the image, whatever their
+        nearest corner's distance)."""
         frame = self._background.copy()
         cam_xy = np.array(pose[:2])
         for wall in walls:
@@ -181,9 +183,8 @@ class Camera:
             items.append((key, 0, box))
         for index, sphere in enumerate(spheres):
             key = math.hypot(sphere.centre[0] - cam_xy[0], sphere.centre[1] - cam_xy[1])
-            behind = sphere_behind[index] if index < len(sphere_behind) else ()
-            for box_index in behind:
-                key = max(key, keys[box_index] + 1e-6)
+            if index < len(sphere_behind):
+                key = _sphere_key(key, keys, sphere_behind[index])
             items.append((key, 1, sphere))
         items.sort(key=lambda item: (-item[0], item[1]))
         for _, kind, item in items:
@@ -301,6 +302,19 @@ def draw_disc(frame: np.ndarray, u: float, v: float, r: float,
     ball = np.clip(np.asarray(colour, np.float32) * shade, 0, 255)
     roi = frame[v0:v1, u0:u1].astype(np.float32)
     frame[v0:v1, u0:u1] = (roi * (1.0 - coverage) + ball * coverage + 0.5).astype(np.uint8)
+
+
+def _sphere_key(distance: float, keys: Sequence[float], in_front: Sequence[int]) -> float:
+    """The painting key (farthest first) of a sphere at ``distance`` from the camera: above
+    the keys of the boxes ``in_front`` of it (painted after it) and below those of every
+    other box (painted before it); when the two cannot both hold, the boxes in front win."""
+    front = set(in_front)
+    low = max((keys[i] for i in front), default=-math.inf)
+    high = min((k for i, k in enumerate(keys) if i not in front), default=math.inf)
+    if low >= high:
+        return low + 1e-6
+    gap = min(1e-6, 0.5 * (high - low)) if math.isfinite(high - low) else 1e-6
+    return min(max(distance, low + gap), high - gap)
 
 
 def _distance_to_polygon(point: np.ndarray, corners: np.ndarray) -> float:

@@ -284,12 +284,12 @@ class World:
         if ball is not None:
             centre = ball.path.position(self.time)
             spheres.append(Sphere(centre, ball.radius, ball.colour))
-            _, in_front = self._line_of_sight(pose, centre, boxes)
-            behind.append(in_front)
+            behind.append(self._boxes_in_front(pose, centre, ball.radius, boxes))
         for distractor in self.scenario.distractors:
             if distractor.kind == 'ball':
                 spheres.append(Sphere(distractor.position, distractor.radius, distractor.colour))
-                behind.append(self._line_of_sight(pose, distractor.position, boxes)[1])
+                behind.append(self._boxes_in_front(pose, distractor.position,
+                                                   distractor.radius, boxes))
         return self.camera.render(pose, self._wall_boxes, boxes, spheres, self.rng, behind)
 
     def ground_truth(self) -> GroundTruth:
@@ -386,6 +386,30 @@ class World:
                 crossing.append(index)
                 hidden = hidden or not box.glass
         return hidden, crossing
+
+    def _boxes_in_front(self, pose: tuple, centre: tuple, radius: float,
+                        boxes: list[Box]) -> list[int]:
+        """Indices of the boxes in front of any part of a sphere's outline as the camera sees
+        it: the boxes crossing the line of sight to its centre or to one of eight points of
+        its silhouette (the rim, across and along the line of sight's vertical plane). The
+        camera paints the sphere after every other box: a box behind the ball whose nearest
+        corner is nearer to the camera than the ball's centre (the legs of the person
+        carrying it, seen at an angle) must not be painted over the ball."""
+        if not boxes:
+            return []
+        dx, dy = centre[0] - pose[0], centre[1] - pose[1]
+        norm = math.hypot(dx, dy)
+        if norm < 1e-9:
+            return self._line_of_sight(pose, centre, boxes)[1]
+        across = (-dy / norm, dx / norm)
+        front: set[int] = set()
+        for angle in np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False):
+            side, up = radius * math.cos(angle), radius * math.sin(angle)
+            point = (centre[0] + side * across[0], centre[1] + side * across[1],
+                     centre[2] + up)
+            front.update(self._line_of_sight(pose, point, boxes)[1])
+        front.update(self._line_of_sight(pose, centre, boxes)[1])
+        return sorted(front)
 
 
 def _box_rect(box: Box) -> tuple[float, float, float, float, float]:
