@@ -10,6 +10,11 @@ Table 1/2 networks on the aggregate, let the learned planner drive (mixed with t
 probability beta**round), label the visited states with the demonstrator, aggregate.
 
     generate_dataset --rows 5000 --dagger-rounds 4 --seed 0 --out demonstrations.csv
+
+``--perturbations person,sonar_wide_beam --perturbed-fraction 0.3`` drives that fraction of the
+random episodes in a world perturbed as the robustness benchmark perturbs it
+(:mod:`follower_core.sim.perturbations`; the scenario seed, so the seeds kept apart from the
+benchmark's, is the same); the episode table records which.
 """
 from __future__ import annotations
 
@@ -53,6 +58,10 @@ class GenerationConfig:
     train_epochs: int = 300       # for the intermediate DAgger models
     progress: bool = True
     workers: int = 1              # episodes run in parallel (the rows do not depend on it)
+    # follower_core.sim.perturbations names; each random episode is perturbed with
+    # probability perturbed_fraction, by one of them drawn uniformly (seeded by its index)
+    perturbations: tuple[str, ...] = ()
+    perturbed_fraction: float = 0.0
 
 
 def scenario_for(index: int, seed: int) -> Any:
@@ -89,20 +98,34 @@ def _bar(total: int, desc: str, enabled: bool) -> Any:
 _JOB: dict[str, Any] = {}
 
 
-def _episode(index: int) -> tuple[str, int, Any]:
-    """Episode ``index`` of the current collect() call: (scenario name, seed, Episode)."""
+def perturbation_for(index: int, config: GenerationConfig) -> str:
+    """The perturbation of random episode ``index`` ('' none): drawn from its own seed."""
+    if not config.perturbations or config.perturbed_fraction <= 0.0:
+        return ''
+    rng = np.random.default_rng([config.seed, index, 13])
+    chosen = config.perturbations[int(rng.integers(len(config.perturbations)))]
+    return chosen if rng.random() < config.perturbed_fraction else ''
+
+
+def _episode(index: int) -> tuple[str, int, Any, str]:
+    """Episode ``index`` of the current collect() call: (scenario name, seed, Episode,
+    perturbation)."""
+    from follower_core.sim.perturbations import perturb
     config, shipped = _JOB['config'], _JOB['shipped']
+    perturbation = ''
     if shipped and index % 4 == 0:
         scenario = load_scenario(shipped[(index // 4) % len(shipped)])
         episode_seed = int(config.seed * 1000 + index)
     else:
         scenario = scenario_for(index, config.seed)
         episode_seed = scenario.seed
+        perturbation = perturbation_for(index, config)
+        scenario = perturb(scenario, perturbation)
     policy = _JOB['policy_factory'](np.random.default_rng([config.seed, index, 11]))
     episode = run_episode(scenario, policy, seed=episode_seed, labeler=_JOB['labeler'],
                           execution_noise=_JOB['noise'], robot=_JOB['robot'],
                           guard=UNGUARDED)   # the recipe's loop (docs/learning.md)
-    return scenario.name, episode_seed, episode
+    return scenario.name, episode_seed, episode, perturbation
 
 
 def _episodes(start_index: int, workers: int) -> Any:
@@ -139,10 +162,11 @@ def collect(config: GenerationConfig, writer: DatasetWriter, target_rows: int, d
     episodes = _episodes(start_index, config.workers)
     try:
         while gathered < target_rows:
-            name, episode_seed, episode = next(episodes)
+            name, episode_seed, episode, perturbation = next(episodes)
             X, y = episode_rows(episode)
             writer.add(X, y, scenario=name, seed=episode_seed, round=dagger_round,
-                       driver=driver, collisions=episode.collision_count)
+                       driver=driver, collisions=episode.collision_count,
+                       **({'perturbation': perturbation} if perturbation else {}))
             X_parts.append(X)
             y_parts.append(y)
             episode_ids.append(np.full(X.shape[0], index))
@@ -165,6 +189,12 @@ def generate(config: GenerationConfig, out: Path, command_line: list[str] | None
 
     if config.rows < 1 or config.dagger_rounds < 0 or not 0.0 <= config.beta <= 1.0:
         raise ValueError('need rows >= 1, dagger_rounds >= 0 and 0 <= beta <= 1')
+    from follower_core.sim.perturbations import PERTURBATIONS
+    unknown = [name for name in config.perturbations if name not in PERTURBATIONS]
+    if unknown or not 0.0 <= config.perturbed_fraction <= 1.0:
+        raise ValueError(f'perturbations must be of {sorted(PERTURBATIONS)} (got {unknown}) '
+                         f'and the perturbed fraction in 0..1 (got '
+                         f'{config.perturbed_fraction})')
     robot = robot or RobotParams()
     params = DemonstratorParams()
     expert = demonstrator_policy(params)
@@ -200,7 +230,10 @@ def generate(config: GenerationConfig, out: Path, command_line: list[str] | None
         'generator': 'follower_planner generate_dataset',
         'command_line': command_line if command_line is not None else sys.argv,
         'config': {**{key: value for key, value in dataclasses.asdict(config).items()
-                      if key not in ('noise', 'progress', 'workers')},
+                      if key not in ('noise', 'progress', 'workers')
+                      # unperturbed: the sidecar of the shipped dataset, unchanged
+                      and not (key in ('perturbations', 'perturbed_fraction')
+                               and not config.perturbations)},
                    'execution_noise': dataclasses.asdict(config.noise),
                    'dagger_rows_per_round': per_round},
         'dagger_rounds': rounds,
@@ -241,6 +274,11 @@ def add_generation_arguments(parser: argparse.ArgumentParser) -> None:
                              'after DAgger so every input combination is covered (0: none)')
     parser.add_argument('--include-shipped', action='store_true',
                         help='also drive the shipped scenarios (every 4th episode)')
+    parser.add_argument('--perturbations', default='',
+                        help="comma-separated follower_core.sim.perturbations names ('all': "
+                             'every one) for a fraction of the random episodes')
+    parser.add_argument('--perturbed-fraction', type=float, default=0.0,
+                        help='fraction of the random episodes perturbed (0..1)')
     parser.add_argument('--no-progress', action='store_true', help='no progress bars')
     parser.add_argument('--workers', type=int, default=1,
                         help='episodes run in parallel processes (same rows for any number)')
@@ -252,7 +290,16 @@ def config_from_args(args: argparse.Namespace) -> GenerationConfig:
                             dagger_rows=args.dagger_rows, beta=args.beta,
                             include_shipped=args.include_shipped,
                             coverage_rows=args.coverage_rows, progress=not args.no_progress,
-                            workers=max(1, args.workers))
+                            workers=max(1, args.workers),
+                            perturbations=_perturbation_names(args.perturbations),
+                            perturbed_fraction=args.perturbed_fraction)
+
+
+def _perturbation_names(text: str) -> tuple[str, ...]:
+    if text.strip() == 'all':
+        from follower_core.sim.perturbations import PERTURBATIONS
+        return tuple(PERTURBATIONS)
+    return tuple(name for name in (part.strip() for part in text.split(',')) if name)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -37,6 +37,29 @@ def test_same_seed_gives_the_same_rows(tmp_path, small_dataset):
     np.testing.assert_array_equal(load_dataset(again).X, load_dataset(small_dataset).X)
 
 
+def test_perturbed_episodes_drive_the_perturbed_world_and_are_recorded(tmp_path, small_dataset):
+    # every random episode with the person carrying the ball: her legs are in the sonar data
+    out = tmp_path / 'person.csv'
+    assert generate_dataset.main(SMALL + ['--perturbations', 'person', '--perturbed-fraction',
+                                          '1', '--out', str(out)]) == 0
+    meta, plain = read_metadata(out), read_metadata(small_dataset)
+    assert meta['episodes'] and all(e['perturbation'] == 'person' for e in meta['episodes'])
+    assert not any('perturbation' in e for e in plain['episodes'])
+    assert meta['config']['perturbations'] == ['person']
+    assert 'perturbations' not in plain['config']
+    # the same scenario seeds (kept apart from the benchmark's), other sonar readings
+    assert [e['seed'] for e in meta['episodes']][:1] == [e['seed'] for e in plain['episodes']][:1]
+    first = meta['episodes'][0]['rows']
+    perturbed, unperturbed = load_dataset(out).X[:first], load_dataset(small_dataset).X[:first]
+    assert not np.allclose(perturbed[:, :2], unperturbed[:first, :2])
+
+
+def test_an_unknown_perturbation_is_a_clear_error(tmp_path, capsys):
+    assert generate_dataset.main(SMALL + ['--perturbations', 'earthquake', '--perturbed-fraction',
+                                          '0.5', '--out', str(tmp_path / 'x.csv')]) == 1
+    assert 'earthquake' in capsys.readouterr().err
+
+
 def test_train_planner_writes_model_report_and_figures(tmp_path, small_dataset):
     out = tmp_path / 'model.json'
     assert train_planner.main([str(small_dataset), '--out', str(out), '--epochs', '5',
