@@ -1,9 +1,7 @@
 """Pinhole camera of the simulated robot: 320x240 BGR frames like the paper's (section 5.3).
 
 The renderer is a painter's algorithm: a precomputed floor/background, then walls, then boxes
-and balls from far to near (boxes by their nearest point; a ball after every box not in front
-of its outline by the world's line-of-sight test, before those that are), drawn as filled
-polygons and shaded discs with OpenCV. Glass is
+and balls from far to near, drawn as filled polygons and shaded discs with OpenCV. Glass is
 blended faintly and does not hide what is behind it. Lighting (brightness, colour cast, a shadow
 band) and sensor noise are applied last. The camera frame is x forward, y left, z up
 (``camera_link`` in REP 103 terms); the image has u to the right and v down.
