@@ -22,7 +22,8 @@ def test_the_video_shows_the_top_down_view_beside_the_camera_with_the_detectors_
     assert facts['frames_green_circle'] > 30                       # the ball, far, in view
     video = cv2.VideoCapture(str(out))
     assert video.get(cv2.CAP_PROP_FPS) == 15.0
-    ok, frame = video.read()
+    for _ in range(10):               # past the tracker's confirmation frames
+        ok, frame = video.read()
     video.release()
     assert ok and frame.shape[0] == 240 + 28 and frame.shape[1] > 320 + 240
     camera = frame[:240, -320:]
