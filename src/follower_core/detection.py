@@ -76,6 +76,7 @@ class DetectorParams:
     min_fill: float = 0.7          # fill a clean blob needs for the sub-pixel refinement
     min_score: float = 0.3         # fill x outline a candidate needs to count as the ball
     min_outline: float = 0.5       # fraction of the circle that must be a mask edge
+    min_chroma: float = 20.0       # CIELAB chroma the ball's colour needs (0 = off)
     grow_hue_margin: int = 6       # hue units the band is widened by when growing a blob
     grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
     grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
@@ -182,6 +183,9 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                       low=0.0, high=1.0),
     'min_outline': dict(description='fraction of a circle that must be a mask edge (inside '
                         'ball-coloured, just outside not)', low=0.0, high=1.0),
+    'min_chroma': dict(description="CIELAB chroma (a*b* distance from grey, OpenCV 8-bit "
+                       "Lab) of the ball's mean colour: dark or faintly tinted clutter that the "
+                       'HSV band admits is hardly coloured (0 = off)', low=0.0, high=180.0),
     'grow_hue_margin': dict(description="hue units the band widens by when a blob grows into "
                             "the ball's highlight and shadow", low=0, high=90),
     'grow_s_factor': dict(description='s_min x this is the grown band\'s lower saturation',
@@ -346,7 +350,8 @@ class BallDetector:
             if best is not None and _rank_bound(boxes[index]) <= best_rank:
                 continue
             for candidate in self._examine(hsv, mask, contours[index], boxes[index], borders):
-                if candidate.score >= params.min_score and _rank(candidate) > best_rank:
+                if candidate.score >= params.min_score and _rank(candidate) > best_rank \
+                        and _chroma(frame, mask, candidate) >= params.min_chroma:
                     best, best_rank = candidate, _rank(candidate)
         if best is None or best.score < params.min_score:
             return None
@@ -573,6 +578,26 @@ class BallDetector:
                 radius = float(np.sqrt(area / np.pi))
         return _Candidate(float(x), float(y), float(radius), float(score), float(visible),
                           float(fill), float(outline), not refine)
+
+
+def _chroma(frame: np.ndarray, mask: np.ndarray, candidate: _Candidate) -> float:
+    """How coloured a candidate is: the CIELAB chroma (distance of the mean a*b* from grey,
+    OpenCV's 8-bit Lab units) of its ball-coloured disc samples; infinite when no sample of
+    the disc is ball-coloured (nothing to judge). HSV saturation is (max - min) / max, so a
+    dark pixel with a faint tint, or with sensor noise, has a high saturation: dark clutter
+    and faintly tinted walls pass the HSV band while hardly being coloured at all."""
+    height, width = mask.shape
+    points = _GRID * candidate.radius + (candidate.x, candidate.y)
+    px = np.floor(points[:, 0] + 0.5).astype(np.intp)
+    py = np.floor(points[:, 1] + 0.5).astype(np.intp)
+    inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+    px, py = px[inside], py[inside]
+    ball = mask[py, px] > 0
+    if not ball.any():
+        return float('inf')
+    lab = cv2.cvtColor(frame[py[ball], px[ball]].reshape(-1, 1, 3), cv2.COLOR_BGR2LAB)
+    a_b = lab.reshape(-1, 3)[:, 1:].astype(np.float64).mean(axis=0) - 128.0
+    return float(np.hypot(*a_b))
 
 
 def _priority(contour: np.ndarray, box: tuple[int, int, int, int]) -> float:
