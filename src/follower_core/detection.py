@@ -267,6 +267,9 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10)
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
+INSCRIBED_SHARE = 0.4  # its inscribed circle must span this share of a blob's narrow side
+INSCRIBED_MIN_RADIUS = 4.0  # px, smallest inscribed circle taken as a ball merged with clutter
+INSCRIBED_SOLIDITY = 0.95  # blobs more solid than this (area / hull) are convex shapes
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
 
 
@@ -448,6 +451,32 @@ class BallDetector:
         blob, x0, y0 = self._grow(hsv, mask, contour, box)
         return strict + self._circles(blob, x0, y0, borders, width, height, hough=True)
 
+    def _inscribed(self, blob: np.ndarray, x0: int, y0: int,
+                   borders: tuple[bool, bool, bool, bool], area: int) -> list[_Candidate]:
+        """The blob's largest inscribed circle (the maximum of its distance transform): a ball
+        merged with thinner same-coloured clutter (foliage, a cable, a lid's rim) is the widest
+        round part of the blob; its enclosing circle holds the clutter too and fails. Taken
+        only when it spans a good part of the blob's narrow side and is not tiny: a small round
+        nook of a large ragged blob (foliage) is no ball."""
+        found, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        if not found:
+            return []
+        outline = max(found, key=len)
+        hull = cv2.contourArea(cv2.convexHull(outline))
+        if hull <= 0 or cv2.contourArea(outline) > INSCRIBED_SOLIDITY * hull:
+            return []  # convex: a square or an ellipse is no ball merged with clutter
+        distance = cv2.distanceTransform(cv2.copyMakeBorder(blob, 1, 1, 1, 1,
+                                                            cv2.BORDER_CONSTANT, value=0),
+                                         cv2.DIST_L2, cv2.DIST_MASK_5)
+        _, radius, _, (cx, cy) = cv2.minMaxLoc(distance)
+        _, _, w, h = cv2.boundingRect(blob)
+        if radius < max(self.params.min_radius, INSCRIBED_MIN_RADIUS) \
+                or 2.0 * radius < INSCRIBED_SHARE * min(w, h):
+            return []
+        found = self._evaluate(blob, x0, y0, (cx - 1.0 + x0, cy - 1.0 + y0, radius), borders,
+                               area, refine=False)
+        return [] if found is None else [found]
+
     def _circles(self, blob: np.ndarray, x0: int, y0: int, borders: tuple[bool, bool, bool, bool],
                  width: int, height: int, hough: bool = False,
                  outline: np.ndarray | None = None) -> list[_Candidate]:
@@ -477,6 +506,8 @@ class BallDetector:
         area = cv2.countNonZero(blob)
         candidates = [self._evaluate(blob, x0, y0, c, borders, area) for c in circles]
         candidates = [c for c in candidates if c is not None]
+        if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
+            candidates += self._inscribed(blob, x0, y0, borders, area)
         if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
             candidates += self._hough(blob, x0, y0, borders)
         return candidates
@@ -511,7 +542,7 @@ class BallDetector:
 
     def _evaluate(self, blob: np.ndarray, x0: int, y0: int,
                   circle: tuple[float, float, float], borders: tuple[bool, bool, bool, bool],
-                  area: int, refine: bool = True) -> _Candidate | None:
+                  area: int, refine: bool = True, tight: bool = False) -> _Candidate | None:
         """Score = fill x outline: the ball-coloured fraction of the disc, times the fraction
         of the outline where the inside is ball-coloured and just outside is not. Samples
         outside the frame do not count (edge-cut balls)."""
@@ -523,7 +554,10 @@ class BallDetector:
 
         centre = np.array([x, y])
         inner = max(radius - max(1.0, 0.2 * radius), 0.0)
-        outer = radius + max(1.5, 0.25 * radius)
+        # The outline is looked for up to a quarter radius outside (radii of enclosing and Hough
+        # circles are coarse); an inscribed circle's outline must be close to it (``tight``):
+        # a square's inscribed circle has the square's corners at 1.41 r.
+        outer = radius + (max(1.0, 0.1 * radius) if tight else max(1.5, 0.25 * radius))
         n_grid, n_ring = len(_GRID), len(_RING)
         points = np.concatenate([_GRID * radius, _RING * inner, _RING * outer]) + centre
         # Nearest pixel of each sample in the crop; samples off the crop are not ball-coloured.
@@ -581,8 +615,8 @@ class BallDetector:
 
 
 def _chroma(frame: np.ndarray, mask: np.ndarray, candidate: _Candidate) -> float:
-    """How coloured a candidate is: the CIELAB chroma (distance of the mean a*b* from grey,
-    OpenCV's 8-bit Lab units) of its ball-coloured disc samples; infinite when no sample of
+    """How coloured a candidate is: the CIELAB chroma (a*b* distance from grey) of the mean
+    colour of its ball-coloured disc samples; infinite when no sample of
     the disc is ball-coloured (nothing to judge). HSV saturation is (max - min) / max, so a
     dark pixel with a faint tint, or with sensor noise, has a high saturation: dark clutter
     and faintly tinted walls pass the HSV band while hardly being coloured at all."""
@@ -595,9 +629,10 @@ def _chroma(frame: np.ndarray, mask: np.ndarray, candidate: _Candidate) -> float
     ball = mask[py, px] > 0
     if not ball.any():
         return float('inf')
-    lab = cv2.cvtColor(frame[py[ball], px[ball]].reshape(-1, 1, 3), cv2.COLOR_BGR2LAB)
-    a_b = lab.reshape(-1, 3)[:, 1:].astype(np.float64).mean(axis=0) - 128.0
-    return float(np.hypot(*a_b))
+    mean = frame[py[ball], px[ball]].mean(axis=0, dtype=np.float32) / np.float32(255.0)
+    # One colour converted (float Lab: a*, b* in CIE units; small 8-bit conversions are slow).
+    lab = cv2.cvtColor(mean.reshape(1, 1, 3), cv2.COLOR_BGR2LAB).reshape(3)
+    return float(np.hypot(lab[1], lab[2]))
 
 
 def _priority(contour: np.ndarray, box: tuple[int, int, int, int]) -> float:
