@@ -267,9 +267,9 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10)
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
-INSCRIBED_SHARE = 0.4  # its inscribed circle must span this share of a blob's narrow side
 INSCRIBED_MIN_RADIUS = 4.0  # px, smallest inscribed circle taken as a ball merged with clutter
 INSCRIBED_SOLIDITY = 0.95  # blobs more solid than this (area / hull) are convex shapes
+INSCRIBED_AREA = 0.5  # share of a blob its inscribed disc must cover (the ball is most of it)
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
 
 
@@ -453,11 +453,13 @@ class BallDetector:
 
     def _inscribed(self, blob: np.ndarray, x0: int, y0: int,
                    borders: tuple[bool, bool, bool, bool], area: int) -> list[_Candidate]:
-        """The blob's largest inscribed circle (the maximum of its distance transform): a ball
-        merged with thinner same-coloured clutter (foliage, a cable, a lid's rim) is the widest
-        round part of the blob; its enclosing circle holds the clutter too and fails. Taken
-        only when it spans a good part of the blob's narrow side and is not tiny: a small round
-        nook of a large ragged blob (foliage) is no ball."""
+        """The blob's largest inscribed circle (the maximum of its distance transform), tried
+        when neither its own circle nor Hough passes: a ball merged with thinner same-coloured
+        clutter (foliage, a cable, a lid's rim) is the widest round part of the blob, and its
+        enclosing circle holds the clutter too. Taken only for a blob that is not convex (a
+        square's or an ellipse's inscribed circle is no ball), when the disc covers at least
+        ``INSCRIBED_AREA`` of the blob (the ball is most of it; a round nook of a large ragged
+        blob, e.g. foliage, is not) and is at least ``INSCRIBED_MIN_RADIUS`` px."""
         found, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         if not found:
             return []
@@ -469,9 +471,8 @@ class BallDetector:
                                                             cv2.BORDER_CONSTANT, value=0),
                                          cv2.DIST_L2, cv2.DIST_MASK_5)
         _, radius, _, (cx, cy) = cv2.minMaxLoc(distance)
-        _, _, w, h = cv2.boundingRect(blob)
         if radius < max(self.params.min_radius, INSCRIBED_MIN_RADIUS) \
-                or 2.0 * radius < INSCRIBED_SHARE * min(w, h):
+                or np.pi * radius * radius < INSCRIBED_AREA * area:
             return []
         found = self._evaluate(blob, x0, y0, (cx - 1.0 + x0, cy - 1.0 + y0, radius), borders,
                                area, refine=False)
@@ -507,9 +508,9 @@ class BallDetector:
         candidates = [self._evaluate(blob, x0, y0, c, borders, area) for c in circles]
         candidates = [c for c in candidates if c is not None]
         if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
-            candidates += self._inscribed(blob, x0, y0, borders, area)
-        if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
             candidates += self._hough(blob, x0, y0, borders)
+        if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
+            candidates += self._inscribed(blob, x0, y0, borders, area)
         return candidates
 
     def _hough(self, blob: np.ndarray, x0: int, y0: int,
