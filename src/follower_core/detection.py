@@ -267,9 +267,6 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10)
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
-INSCRIBED_MIN_RADIUS = 4.0  # px, smallest inscribed circle taken as a ball merged with clutter
-INSCRIBED_SOLIDITY = 0.95  # blobs more solid than this (area / hull) are convex shapes
-INSCRIBED_AREA = 0.5  # share of a blob its inscribed disc must cover (the ball is most of it)
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
 
 
@@ -451,33 +448,6 @@ class BallDetector:
         blob, x0, y0 = self._grow(hsv, mask, contour, box)
         return strict + self._circles(blob, x0, y0, borders, width, height, hough=True)
 
-    def _inscribed(self, blob: np.ndarray, x0: int, y0: int,
-                   borders: tuple[bool, bool, bool, bool], area: int) -> list[_Candidate]:
-        """The blob's largest inscribed circle (the maximum of its distance transform), tried
-        when neither its own circle nor Hough passes: a ball merged with thinner same-coloured
-        clutter (foliage, a cable, a lid's rim) is the widest round part of the blob, and its
-        enclosing circle holds the clutter too. Taken only for a blob that is not convex (a
-        square's or an ellipse's inscribed circle is no ball), when the disc covers at least
-        ``INSCRIBED_AREA`` of the blob (the ball is most of it; a round nook of a large ragged
-        blob, e.g. foliage, is not) and is at least ``INSCRIBED_MIN_RADIUS`` px."""
-        found, _ = cv2.findContours(blob, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        if not found:
-            return []
-        outline = max(found, key=len)
-        hull = cv2.contourArea(cv2.convexHull(outline))
-        if hull <= 0 or cv2.contourArea(outline) > INSCRIBED_SOLIDITY * hull:
-            return []  # convex: a square or an ellipse is no ball merged with clutter
-        distance = cv2.distanceTransform(cv2.copyMakeBorder(blob, 1, 1, 1, 1,
-                                                            cv2.BORDER_CONSTANT, value=0),
-                                         cv2.DIST_L2, cv2.DIST_MASK_5)
-        _, radius, _, (cx, cy) = cv2.minMaxLoc(distance)
-        if radius < max(self.params.min_radius, INSCRIBED_MIN_RADIUS) \
-                or np.pi * radius * radius < INSCRIBED_AREA * area:
-            return []
-        found = self._evaluate(blob, x0, y0, (cx - 1.0 + x0, cy - 1.0 + y0, radius), borders,
-                               area, refine=False)
-        return [] if found is None else [found]
-
     def _circles(self, blob: np.ndarray, x0: int, y0: int, borders: tuple[bool, bool, bool, bool],
                  width: int, height: int, hough: bool = False,
                  outline: np.ndarray | None = None) -> list[_Candidate]:
@@ -509,8 +479,6 @@ class BallDetector:
         candidates = [c for c in candidates if c is not None]
         if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
             candidates += self._hough(blob, x0, y0, borders)
-        if hough and (not candidates or max(c.score for c in candidates) < params.min_score):
-            candidates += self._inscribed(blob, x0, y0, borders, area)
         return candidates
 
     def _hough(self, blob: np.ndarray, x0: int, y0: int,
@@ -543,7 +511,7 @@ class BallDetector:
 
     def _evaluate(self, blob: np.ndarray, x0: int, y0: int,
                   circle: tuple[float, float, float], borders: tuple[bool, bool, bool, bool],
-                  area: int, refine: bool = True, tight: bool = False) -> _Candidate | None:
+                  area: int, refine: bool = True) -> _Candidate | None:
         """Score = fill x outline: the ball-coloured fraction of the disc, times the fraction
         of the outline where the inside is ball-coloured and just outside is not. Samples
         outside the frame do not count (edge-cut balls)."""
@@ -555,10 +523,7 @@ class BallDetector:
 
         centre = np.array([x, y])
         inner = max(radius - max(1.0, 0.2 * radius), 0.0)
-        # The outline is looked for up to a quarter radius outside (radii of enclosing and Hough
-        # circles are coarse); an inscribed circle's outline must be close to it (``tight``):
-        # a square's inscribed circle has the square's corners at 1.41 r.
-        outer = radius + (max(1.0, 0.1 * radius) if tight else max(1.5, 0.25 * radius))
+        outer = radius + max(1.5, 0.25 * radius)
         n_grid, n_ring = len(_GRID), len(_RING)
         points = np.concatenate([_GRID * radius, _RING * inner, _RING * outer]) + centre
         # Nearest pixel of each sample in the crop; samples off the crop are not ball-coloured.

@@ -138,6 +138,50 @@ def test_yellow_square_alone_is_not_a_ball(detector: BallDetector) -> None:
     assert detector.detect(frame) is None
 
 
+def test_yellow_square_with_a_bar_attached_is_not_a_ball(detector: BallDetector) -> None:
+    """A square with a bar attached is one non-convex blob; the square's inscribed circle
+    fills it and leaves a clean outline on half of its rim (fill x outline 0.54): still no
+    ball (a rule that took inscribed circles of such blobs was tried and dropped)."""
+    frame = background(6)
+    cv2.rectangle(frame, (110, 70), (190, 150), BALL_BGR, -1)
+    cv2.rectangle(frame, (190, 106), (260, 112), BALL_BGR, -1)
+    assert detector.detect(frame) is None
+
+
+@pytest.mark.parametrize('x, y, radius', [(120, 120, 20), (200, 90, 14)])
+def test_ball_touching_a_thin_same_coloured_cable_is_found(detector: BallDetector, x: int,
+                                                           y: int, radius: int) -> None:
+    """A ball lying on a yellow cable (real clip: a ball rolling in front of yellow foliage)
+    makes one blob; its enclosing circle holds the cable and fails, Hough on the grown blob
+    finds the ball."""
+    frame = background(9)
+    cv2.line(frame, (x - 2 * radius, y + radius // 2), (x + 3 * radius, y - radius // 3),
+             BALL_BGR, 5)
+    frame = draw_ball(frame, x, y, radius)
+    ball = detector.detect(frame)
+    assert ball is not None
+    assert np.hypot(ball.x - x, ball.y - y) <= 0.15 * radius + 1.0
+    assert abs(ball.radius - radius) <= 0.2 * radius + 1.0
+
+
+# OpenCV HSV (hue 25, S 120, V 45): in the band of the RoboCup photos' calibration (S >= 70,
+# V >= 34), but a dark brownish grey of CIELAB chroma ~10: what dark clutter looks like.
+DARK_TINT_HSV = (25, 120, 45)
+WIDE_BAND = dict(h_min=15, h_max=45, s_min=70, v_min=34)
+
+
+def test_dark_faintly_tinted_disc_is_not_a_ball_but_a_coloured_one_is() -> None:
+    dark = cv2.cvtColor(np.uint8([[DARK_TINT_HSV]]), cv2.COLOR_HSV2BGR)[0, 0]
+    frame = background(4, brightness=0.4)
+    cv2.circle(frame, (100, 120), 14, tuple(int(v) for v in dark), -1)
+    detector = BallDetector(DetectorParams(**WIDE_BAND))
+    assert color_mask(frame, detector.params)[120, 100] == 255  # in the HSV band
+    assert detector.detect(frame) is None
+    # The same disc counts when the chroma gate is off, and a coloured ball counts anyway.
+    assert BallDetector(DetectorParams(**WIDE_BAND, min_chroma=0.0)).detect(frame) is not None
+    assert_ball(detector.detect(draw_ball(frame, 220, 110, 14)), 220, 110, 14)
+
+
 @pytest.mark.parametrize('radius, close', [(18, False), (22, False), (27, True), (34, True)])
 def test_close_flag_either_side_of_threshold(detector: BallDetector, radius: int,
                                              close: bool) -> None:

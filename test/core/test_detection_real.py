@@ -124,6 +124,39 @@ def test_real_photos_without_a_ball_robocup_set_no_worse_than_bare() -> None:
     assert ours_false <= bare_false <= 2
 
 
+ROBOCUP = [p for p in photos('calibration') + TEST if p['source'] == 'andrepool_robocup_ml']
+
+
+def robocup_outputs(**overrides: float) -> tuple[int, int]:
+    """(hits, outputs in no labelled box) of ours on the 18 committed RoboCup photos."""
+    hits = wrong = 0
+    for photo in ROBOCUP:
+        height, width = photo['image'].shape[:2]
+        ball = BallDetector(DetectorParams(**LIMITS['andrepool_robocup_ml'], frame_width=width,
+                                           frame_height=height, **overrides)
+                            ).detect(photo['image'])
+        if ball is None:
+            continue
+        if any(b[0] - 0.5 <= ball.x <= b[2] + 0.5 and b[1] - 0.5 <= ball.y <= b[3] + 0.5
+               for b in photo['boxes']):
+            hits += 1
+        else:
+            wrong += 1
+    return hits, wrong
+
+
+def test_real_photos_robocup_dark_and_tinted_clutter_is_not_taken_for_the_ball() -> None:
+    """The RoboCup calibration band (S >= 70, V >= 34) admits dark noise and faintly tinted
+    walls, lights and robots. With the CIELAB chroma gate (min_chroma 20) ours gives 8 hits and
+    3 wrong outputs on these 18 photos; without it (min_chroma 0, the detector before) 7 and
+    7: the gate removes false balls without losing one."""
+    assert len(ROBOCUP) == 18
+    hits, wrong = robocup_outputs()
+    assert hits >= 7 and wrong <= 4
+    ungated_hits, ungated_wrong = robocup_outputs(min_chroma=0.0)
+    assert ungated_wrong >= wrong + 3 and hits >= ungated_hits
+
+
 def test_calibration_rule_on_the_committed_calibration_photos_brackets_the_ball_colour() -> None:
     """The rule on the committed calibration photos of the teal set: the band holds the
     labelled balls' hue (teal, ~83) and rejects the yellow and tennis balls' hue."""
