@@ -267,7 +267,6 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10)
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
-HOUGH_RADIUS_STEPS = (0.7, 0.8, 0.9, 1.0, 1.1)
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
 
 
@@ -506,16 +505,9 @@ class BallDetector:
             return []
         circles = circles.reshape(-1, 3) / scale
         area = cv2.countNonZero(blob)
-        found = []
-        for x, y, r in circles[:3]:
-            # Hough's radius on a blurred mask is coarse: the radius whose outline the mask
-            # bears out best is kept.
-            scored = [self._evaluate(blob, x0, y0, (x + x0, y + y0, r * k), borders, area,
-                                     refine=False) for k in HOUGH_RADIUS_STEPS]
-            scored = [c for c in scored if c is not None]
-            if scored:
-                found.append(max(scored, key=lambda c: c.score))
-        return found
+        found = [self._evaluate(blob, x0, y0, (x + x0, y + y0, r), borders, area, refine=False)
+                 for x, y, r in circles[:3]]
+        return [c for c in found if c is not None]
 
     def _evaluate(self, blob: np.ndarray, x0: int, y0: int,
                   circle: tuple[float, float, float], borders: tuple[bool, bool, bool, bool],
