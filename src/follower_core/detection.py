@@ -32,6 +32,7 @@ Where this differs from, or fills in, the paper:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Mapping
 
@@ -279,6 +280,18 @@ def _hsv_band(hsv: np.ndarray, h_min: int, s_min: int, v_min: int, h_max: int, s
                           cv2.inRange(hsv, (0, s_min, v_min), (h_max, s_max, v_max)))
 
 
+_LAB_READY = False
+
+
+def _warm_lab() -> None:
+    """OpenCV builds its 8-bit Lab tables on the first conversion (~0.2 s): done once, when a
+    detector is built, so that no frame pays for it (``_chroma``)."""
+    global _LAB_READY
+    if not _LAB_READY:
+        cv2.cvtColor(np.zeros((1, 1, 3), np.uint8), cv2.COLOR_BGR2LAB)
+        _LAB_READY = True
+
+
 class BallDetector:
     """Fig. 2 detector: ``detect(frame_bgr)`` returns the best-matching :class:`Ball` or None.
 
@@ -288,6 +301,7 @@ class BallDetector:
 
     def __init__(self, params: DetectorParams | None = None) -> None:
         self.params = params if params is not None else DetectorParams()
+        _warm_lab()
         p = self.params
         self._open = (cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.morph_kernel,) * 2)
                       if p.morph_kernel > 1 else None)
@@ -582,23 +596,26 @@ class BallDetector:
 
 def _chroma(frame: np.ndarray, mask: np.ndarray, candidate: _Candidate) -> float:
     """How coloured a candidate is: the CIELAB chroma (a*b* distance from grey) of the mean
-    colour of its ball-coloured disc samples; infinite when no sample of
-    the disc is ball-coloured (nothing to judge). HSV saturation is (max - min) / max, so a
-    dark pixel with a faint tint, or with sensor noise, has a high saturation: dark clutter
-    and faintly tinted walls pass the HSV band while hardly being coloured at all."""
+    colour of the ball-coloured pixels of the square inscribed in its disc (half side 0.7 r,
+    at least 1 px); infinite when there is none (nothing to judge). HSV saturation is
+    (max - min) / max, so a dark pixel with a faint tint, or with sensor noise, has a high
+    saturation: dark clutter and faintly tinted walls pass the HSV band while hardly being
+    coloured at all."""
     height, width = mask.shape
-    points = _GRID * candidate.radius + (candidate.x, candidate.y)
-    px = np.floor(points[:, 0] + 0.5).astype(np.intp)
-    py = np.floor(points[:, 1] + 0.5).astype(np.intp)
-    inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
-    px, py = px[inside], py[inside]
-    ball = mask[py, px] > 0
-    if not ball.any():
+    half = max(0.7 * candidate.radius, 1.0)
+    x0, x1 = max(int(candidate.x - half + 0.5), 0), min(int(candidate.x + half + 0.5) + 1, width)
+    y0, y1 = max(int(candidate.y - half + 0.5), 0), min(int(candidate.y + half + 0.5) + 1, height)
+    if x1 <= x0 or y1 <= y0:
         return float('inf')
-    mean = frame[py[ball], px[ball]].mean(axis=0, dtype=np.float32) / np.float32(255.0)
-    # One colour converted (float Lab: a*, b* in CIE units; small 8-bit conversions are slow).
-    lab = cv2.cvtColor(mean.reshape(1, 1, 3), cv2.COLOR_BGR2LAB).reshape(3)
-    return float(np.hypot(lab[1], lab[2]))
+    inside = mask[y0:y1, x0:x1]
+    if not cv2.countNonZero(inside):
+        return float('inf')
+    blue, green, red, _ = cv2.mean(frame[y0:y1, x0:x1], mask=inside)
+    # One 8-bit colour converted (OpenCV's 8-bit Lab: a* + 128, b* + 128; its float
+    # conversion costs about 0.4 ms per call on one thread).
+    lab = cv2.cvtColor(np.array([[[blue + 0.5, green + 0.5, red + 0.5]]], np.uint8),
+                       cv2.COLOR_BGR2LAB)[0, 0]
+    return math.hypot(int(lab[1]) - 128, int(lab[2]) - 128)
 
 
 def _priority(contour: np.ndarray, box: tuple[int, int, int, int]) -> float:
