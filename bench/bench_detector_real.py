@@ -18,8 +18,9 @@ Protocol (the same for every detector):
   shorter box side around each labelled box centre in the calibration split, at most 400 per
   ball (so every ball weighs about the same); hue centre = circular mean; hue band = 5th..95th
   percentile of the hue offsets from the centre (wraps around 180 when needed); ``s_min`` =
-  10th percentile of S, ``v_min`` = 5th percentile of V, ``s_max`` = ``v_max`` = 255. The
-  limits are given to both detectors unchanged.
+  10th percentile of S, ``v_min`` = 5th percentile of V, ``s_max`` = ``v_max`` = 255;
+  ``min_chroma`` = 0.6 x the median CIELAB chroma of the balls' mean inner-disc colours (the
+  bare pipeline has no use for it). The limits are given to both detectors unchanged.
 * **Baseline**: ``follower_core.detection_baseline.BareFig2``, the paper's bare Fig. 2 pipeline.
 * A **hit** is an output centre inside a labelled box (any box of the image). Figures: detection
   rate (hits / images with a ball), false positives per output (outputs whose centre lies in no
@@ -30,8 +31,9 @@ Protocol (the same for every detector):
   on hits (label close when half the box's longer side exceeds ``close_radius_px``), the rate
   per hard-case tag, and time per frame.
 * **Timing**: every image letterboxed into a black 320x240 frame, ``cv2.setNumThreads(1)``,
-  each detector on each frame ``--repeats`` times, interleaved; a frame's time is the fastest
-  of its repeats (the machine is shared: slower repeats measure other processes), then
+  each detector on each frame ``--repeats`` times, interleaved, which one goes first
+  alternating (the first after a frame change pays for cold caches); a frame's time is the
+  fastest of its repeats (the machine is shared: slower repeats measure other processes), then
   median / p90 / max over the frames (ms).
 
 Output: ``bench/results/detector_real_<split>.json``, ``.md`` beside it (the printed Markdown
@@ -227,8 +229,11 @@ def time_detectors(photos: list[Photo], limits: dict[str, dict[str, int]],
                          {name: make(params) for name, make in DETECTORS.items()}))
     for frame, detectors in prepared:
         best = {name: np.inf for name in detectors}
-        for _ in range(repeats):  # repeats interleaved: a burst of load hits every detector
-            for name, detector in detectors.items():
+        for repeat in range(repeats):  # interleaved: a burst of load hits every detector
+            # Which detector goes first alternates: the first one after a frame change pays
+            # for the cold caches (measured ~0.05-0.1 ms here).
+            order = list(detectors.items())
+            for name, detector in (order if repeat % 2 == 0 else order[::-1]):
                 start = time.perf_counter()
                 detector.detect(frame)
                 best[name] = min(best[name], time.perf_counter() - start)
@@ -311,7 +316,8 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument('--stills', type=Path, default=STILLS)
     parser.add_argument('--split', choices=('all', 'dev', 'held', 'test'), default='all',
                         help='measured images to report: dev, held or both (all)')
-    parser.add_argument('--repeats', type=int, default=3)
+    parser.add_argument('--repeats', type=int, default=4,
+                        help='timed runs per detector and frame (even: each goes first as often)')
     parser.add_argument('--sheets', action='store_true', default=True)
     parser.add_argument('--no-sheets', dest='sheets', action='store_false')
     parser.add_argument('--output', type=Path,

@@ -25,7 +25,7 @@ ball_detector:
     min_fill:         0.7     # fill 0.0..1.0 a clean blob needs for the sub-pixel refinement
     min_score:        0.3     # fill x outline 0.0..1.0 a candidate needs to be the ball
     min_outline:      0.5     # fraction 0.0..1.0 of the circle that must be a mask edge
-    min_chroma:       20.0    # CIELAB chroma 0.0..180.0 the ball's mean colour needs (0 = off)
+    min_chroma:       0.0     # CIELAB chroma 0.0..180.0 a candidate's colour needs (0 = off)
     grow_hue_margin:  6       # hue units 0..90 a blob may grow by (highlight, shadow)
     grow_s_factor:    0.5     # grown band's lower saturation = s_min x this, 0.0..1.0
     grow_v_factor:    0.5     # grown band's lower value = v_min x this, 0.0..1.0

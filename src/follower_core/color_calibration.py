@@ -9,7 +9,13 @@ One rule, used by the tool and by ``bench/bench_detector_real.py`` alike:
   180 (``h_min > h_max``) when it crosses it;
 * ``s_min`` is the 10th percentile of S, ``v_min`` the 5th percentile of V, and
   ``s_max`` = ``v_max`` = 255 (highlights must not fall out of the band);
-* for few examples, a ``tolerance`` lowers ``s_min`` and ``v_min`` by that fraction and a
+* ``min_chroma`` (the detector's colourfulness gate) is ``CHROMA_SHARE`` (0.6) of the median,
+  over the examples, of the CIELAB chroma of each ball's mean inner-disc colour: clutter that
+  is much greyer than the ball (dark noise, faintly tinted walls) passes the HSV band but not
+  this (chosen on the calibration and dev photo splits: RoboCup false balls 21 -> 12 on the
+  calibration photos, 9/15 -> 5/15 on the dev photos without a ball, no ball lost);
+* for few examples, a ``tolerance`` lowers ``s_min``, ``v_min`` and ``min_chroma`` by that
+  fraction and a
   ``hue_margin`` widens the hue band (the tool: 30 % and 3 hue units, so that the limits hold
   under the +-30 % brightness it reports; the photo benchmark, calibrating from dozens of
   images: 0 and 0).
@@ -27,10 +33,11 @@ from typing import Iterator, Mapping, Sequence
 import cv2
 import numpy as np
 
-from follower_core.detection import BallDetector, DetectorParams
+from follower_core.detection import BallDetector, DetectorParams, lab_chroma
 from follower_core.tracking import TrackerParams
 
 INNER = 0.6
+CHROMA_SHARE = 0.6
 PER_BALL = 400
 IMAGE_SUFFIXES = ('.jpg', '.jpeg', '.png', '.bmp', '.tif', '.tiff', '.webp')
 YAML_HEADER = ('# ball_detector parameters written by calibrate_color (follower_perception).\n'
@@ -104,14 +111,29 @@ def hsv_limits(pixels: np.ndarray, tolerance: float = 0.0, hue_margin: int = 0) 
             'v_min': int(keep * np.percentile(pixels[:, 2], 5)), 'v_max': 255}
 
 
+def ball_chroma(frame_bgr: np.ndarray, circle: Circle) -> float:
+    """CIELAB chroma of the mean colour of one ball's inner disc (INNER x radius)."""
+    height, width = frame_bgr.shape[:2]
+    disc = np.zeros((height, width), np.uint8)
+    cv2.circle(disc, (int(round(circle.x - 0.5)), int(round(circle.y - 0.5))),
+               max(int(round(INNER * circle.radius)), 0), 255, -1)
+    if not cv2.countNonZero(disc):
+        raise ValueError(f'the ball {circle} covers no pixel of the {width}x{height} frame')
+    return lab_chroma(cv2.mean(frame_bgr, mask=disc)[:3])
+
+
 def calibrate(examples: Sequence[tuple[np.ndarray, Circle]], tolerance: float = 0.0,
-              hue_margin: int = 0) -> dict[str, int]:
-    """HSV limits from (frame, ball circle) examples by the one rule."""
+              hue_margin: int = 0) -> dict[str, int | float]:
+    """HSV limits and ``min_chroma`` from (frame, ball circle) examples by the one rule."""
     if not examples:
         raise ValueError('no example of the ball given')
     rng = np.random.default_rng(0)
-    return hsv_limits(np.vstack([ball_pixels(frame, circle, rng=rng)
-                                 for frame, circle in examples]), tolerance, hue_margin)
+    limits: dict[str, int | float] = dict(hsv_limits(
+        np.vstack([ball_pixels(frame, circle, rng=rng) for frame, circle in examples]),
+        tolerance, hue_margin))
+    chroma = float(np.median([ball_chroma(frame, circle) for frame, circle in examples]))
+    limits['min_chroma'] = round((1.0 - tolerance) * CHROMA_SHARE * chroma, 1)
+    return limits
 
 
 # -- frames ----------------------------------------------------------------------------------

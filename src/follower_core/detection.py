@@ -77,7 +77,7 @@ class DetectorParams:
     min_fill: float = 0.7          # fill a clean blob needs for the sub-pixel refinement
     min_score: float = 0.3         # fill x outline a candidate needs to count as the ball
     min_outline: float = 0.5       # fraction of the circle that must be a mask edge
-    min_chroma: float = 20.0       # CIELAB chroma the ball's colour needs (0 = off)
+    min_chroma: float = 0.0        # CIELAB chroma the ball's colour needs (0 = off; calibrated)
     grow_hue_margin: int = 6       # hue units the band is widened by when growing a blob
     grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
     grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
@@ -184,9 +184,10 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                       low=0.0, high=1.0),
     'min_outline': dict(description='fraction of a circle that must be a mask edge (inside '
                         'ball-coloured, just outside not)', low=0.0, high=1.0),
-    'min_chroma': dict(description="CIELAB chroma (a*b* distance from grey, OpenCV 8-bit "
-                       "Lab) of the ball's mean colour: dark or faintly tinted clutter that the "
-                       'HSV band admits is hardly coloured (0 = off)', low=0.0, high=180.0),
+    'min_chroma': dict(description="CIELAB chroma (a*b* distance from grey) a candidate's "
+                       'mean colour needs: dark or faintly tinted clutter that the HSV band '
+                       'admits is hardly coloured (0 = off; calibrate_color sets it from the '
+                       "ball's own chroma)", low=0.0, high=180.0),
     'grow_hue_margin': dict(description="hue units the band widens by when a blob grows into "
                             "the ball's highlight and shadow", low=0, high=90),
     'grow_s_factor': dict(description='s_min x this is the grown band\'s lower saturation',
@@ -610,9 +611,14 @@ def _chroma(frame: np.ndarray, mask: np.ndarray, candidate: _Candidate) -> float
     inside = mask[y0:y1, x0:x1]
     if not cv2.countNonZero(inside):
         return float('inf')
-    blue, green, red, _ = cv2.mean(frame[y0:y1, x0:x1], mask=inside)
-    # One 8-bit colour converted (OpenCV's 8-bit Lab: a* + 128, b* + 128; its float
-    # conversion costs about 0.4 ms per call on one thread).
+    return lab_chroma(cv2.mean(frame[y0:y1, x0:x1], mask=inside)[:3])
+
+
+def lab_chroma(bgr: tuple[float, ...] | np.ndarray) -> float:
+    """CIELAB chroma (distance of a*b* from grey) of one BGR colour (0..255): how coloured
+    it is, whatever its brightness. One 8-bit conversion (OpenCV's 8-bit Lab: a* + 128,
+    b* + 128; its float conversion costs about 0.4 ms per call on one thread)."""
+    blue, green, red = (float(v) for v in bgr)
     lab = cv2.cvtColor(np.array([[[blue + 0.5, green + 0.5, red + 0.5]]], np.uint8),
                        cv2.COLOR_BGR2LAB)[0, 0]
     return math.hypot(int(lab[1]) - 128, int(lab[2]) - 128)

@@ -44,6 +44,9 @@ def test_clip_calibration_writes_a_loadable_parameter_file(clip_run) -> None:
     assert node_only == {'process_period', 'track'}
     assert set(values) <= set(shipped['ball_detector']['ros__parameters'])
     assert 15 <= params.h_min <= 24 <= params.h_max <= 32   # the yellow ball's hue, ~22
+    # The colourfulness gate from the ball's own colour: a saturated yellow (CIELAB chroma
+    # ~71) gives 0.6 x 0.7 (tolerance) x 71 ~ 30; greyish clutter is well below it.
+    assert 20.0 <= params.min_chroma <= 40.0
     assert (params.frame_width, params.frame_height) == (320, 180)  # 16:9 footage kept 16:9
     preview = cv2.imread(str(out.with_suffix('.png')))
     assert preview is not None and preview.shape == (180, 640, 3)

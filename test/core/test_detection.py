@@ -165,9 +165,10 @@ def test_ball_touching_a_thin_same_coloured_cable_is_found(detector: BallDetecto
 
 
 # OpenCV HSV (hue 25, S 120, V 45): in the band of the RoboCup photos' calibration (S >= 70,
-# V >= 34), but a dark brownish grey of CIELAB chroma ~10: what dark clutter looks like.
+# V >= 34, min_chroma 17.6), but a dark brownish grey of CIELAB chroma ~12: what dark clutter
+# looks like.
 DARK_TINT_HSV = (25, 120, 45)
-WIDE_BAND = dict(h_min=15, h_max=45, s_min=70, v_min=34)
+WIDE_BAND = dict(h_min=15, h_max=45, s_min=70, v_min=34, min_chroma=17.6)
 
 
 def test_dark_faintly_tinted_disc_is_not_a_ball_but_a_coloured_one_is() -> None:
@@ -178,7 +179,8 @@ def test_dark_faintly_tinted_disc_is_not_a_ball_but_a_coloured_one_is() -> None:
     assert color_mask(frame, detector.params)[120, 100] == 255  # in the HSV band
     assert detector.detect(frame) is None
     # The same disc counts when the chroma gate is off, and a coloured ball counts anyway.
-    assert BallDetector(DetectorParams(**WIDE_BAND, min_chroma=0.0)).detect(frame) is not None
+    ungated = BallDetector(DetectorParams(**{**WIDE_BAND, 'min_chroma': 0.0}))
+    assert ungated.detect(frame) is not None
     assert_ball(detector.detect(draw_ball(frame, 220, 110, 14)), 220, 110, 14)
 
 

@@ -132,8 +132,8 @@ def robocup_outputs(**overrides: float) -> tuple[int, int]:
     hits = wrong = 0
     for photo in ROBOCUP:
         height, width = photo['image'].shape[:2]
-        ball = BallDetector(DetectorParams(**LIMITS['andrepool_robocup_ml'], frame_width=width,
-                                           frame_height=height, **overrides)
+        values = {**LIMITS['andrepool_robocup_ml'], **overrides}
+        ball = BallDetector(DetectorParams(**values, frame_width=width, frame_height=height)
                             ).detect(photo['image'])
         if ball is None:
             continue
@@ -147,9 +147,11 @@ def robocup_outputs(**overrides: float) -> tuple[int, int]:
 
 def test_real_photos_robocup_dark_and_tinted_clutter_is_not_taken_for_the_ball() -> None:
     """The RoboCup calibration band (S >= 70, V >= 34) admits dark noise and faintly tinted
-    walls, lights and robots. With the CIELAB chroma gate (min_chroma 20) ours gives 8 hits and
-    3 wrong outputs on these 18 photos; without it (min_chroma 0, the detector before) 7 and
-    7: the gate removes false balls without losing one."""
+    walls, lights and robots. With the calibrated CIELAB chroma gate (min_chroma 17.6, 0.6 of
+    the labelled balls' median chroma) ours gives 8 hits and 3 wrong outputs on these 18
+    photos; without it (min_chroma 0, the detector before) 7 and 7: the gate removes false
+    balls without losing one."""
+    assert LIMITS['andrepool_robocup_ml']['min_chroma'] > 0
     assert len(ROBOCUP) == 18
     hits, wrong = robocup_outputs()
     assert hits >= 7 and wrong <= 4
@@ -169,6 +171,8 @@ def test_calibration_rule_on_the_committed_calibration_photos_brackets_the_ball_
     assert limits['h_min'] <= 83 <= limits['h_max']
     assert limits['h_min'] > 45 and limits['h_max'] < 100
     assert limits['s_max'] == limits['v_max'] == 255
+    # min_chroma: 0.6 of the balls' median chroma (teal, ~35), with margin to the dullest.
+    assert 12.0 <= limits['min_chroma'] <= 25.0
 
 
 def test_calibration_rule_handles_the_red_hue_wrap() -> None:
