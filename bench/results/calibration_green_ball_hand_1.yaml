@@ -25,6 +25,7 @@ ball_detector:
     min_fill: 0.7
     min_score: 0.3
     min_outline: 0.5
+    min_chroma: 9.2
     grow_hue_margin: 6
     grow_s_factor: 0.5
     grow_v_factor: 0.5
