@@ -286,7 +286,7 @@ _LAB_READY = False
 
 def _warm_lab() -> None:
     """OpenCV builds its 8-bit Lab tables on the first conversion (~0.2 s): done once, when a
-    detector is built, so that no frame pays for it (``_chroma``)."""
+    detector with the chroma gate on is built, so that no frame pays for it (``_chroma``)."""
     global _LAB_READY
     if not _LAB_READY:
         cv2.cvtColor(np.zeros((1, 1, 3), np.uint8), cv2.COLOR_BGR2LAB)
@@ -302,7 +302,8 @@ class BallDetector:
 
     def __init__(self, params: DetectorParams | None = None) -> None:
         self.params = params if params is not None else DetectorParams()
-        _warm_lab()
+        if self.params.min_chroma > 0.0:
+            _warm_lab()
         p = self.params
         self._open = (cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.morph_kernel,) * 2)
                       if p.morph_kernel > 1 else None)
@@ -366,7 +367,8 @@ class BallDetector:
                 continue
             for candidate in self._examine(hsv, mask, contours[index], boxes[index], borders):
                 if candidate.score >= params.min_score and _rank(candidate) > best_rank \
-                        and _chroma(frame, mask, candidate) >= params.min_chroma:
+                        and (params.min_chroma <= 0.0
+                             or _chroma(frame, mask, candidate) >= params.min_chroma):
                     best, best_rank = candidate, _rank(candidate)
         if best is None or best.score < params.min_score:
             return None
