@@ -15,8 +15,8 @@ import numpy as np
 from follower_core.robot import RobotParams
 from follower_core.sim import sonar as sonar_model
 from follower_core.sim.camera import BallProjection, Box, Camera, Sphere
-from follower_core.sim.geometry import (convex_distance, convex_overlap, rect_corners,
-                                        segment_rect_entry)
+from follower_core.sim.geometry import (ConvexSet, convex_distance, convex_overlap,
+                                        rect_corners, segment_rect_entry)
 from follower_core.sim.robot_model import DiffDriveModel, arc_pose
 from follower_core.sim.scenario import Scenario, load_scenario
 from follower_core.sim.scenario_model import stopping_distance
@@ -80,6 +80,13 @@ class World:
         self._cache_key: tuple | None = None
         self._cache: np.ndarray | None = None
         self._checked_corners: np.ndarray | None = None
+        self._overlapping = False
+        self._clearance_of: ConvexSet | None = None      # the solids self._clearance is to
+        config = scenario.robot_model                     # farthest footprint point from base
+        self._footprint_reach = math.hypot(abs(config.footprint_offset_x)
+                                           + 0.5 * config.footprint_length,
+                                           0.5 * config.footprint_width)
+        self._solid_sets: tuple[np.ndarray, ConvexSet] | None = None
         self._solid_source: np.ndarray | None = None
         self._solid: np.ndarray | None = None
         self.collision_count = 0
@@ -149,19 +156,30 @@ class World:
                 self.model.add_rotation(rotation)    # standing still in an unchanged world
                 self.time = t_next
                 continue
+            solids = self._solid_set(corners)
+            if corners is not self._checked_corners:   # the world changed under the robot
+                self._overlapping = bool(np.any(solids.overlap(self.model.footprint(
+                    *self._pose))))
             self._checked_corners = corners
             new_pose = arc_pose(*self._pose, ground[0], ground[1], separation)
+            # No point of the footprint moves further than the sweep: with more clearance than
+            # that (measured against these same solids) the new pose cannot overlap anything.
+            sweep = math.hypot(new_pose[0] - self._pose[0], new_pose[1] - self._pose[1]) + \
+                abs(new_pose[2] - self._pose[2]) * self._footprint_reach
+            disjoint = not self._overlapping and solids is self._clearance_of and \
+                self._clearance > 2.0 * sweep + 1e-6
+            distances, overlaps = solids.distance(self.model.footprint(*new_pose),
+                                                  disjoint=disjoint)
             contact = False
-            if np.any(convex_overlap(self.model.footprint(*new_pose), corners)) and \
-                    not np.any(convex_overlap(self.model.footprint(*self._pose), corners)):
+            if np.any(overlaps) and not self._overlapping:
                 low, high = 0.0, 1.0
                 tiny = 0.5 ** _BISECTION_STEPS
                 first = arc_pose(*self._pose, tiny * ground[0], tiny * ground[1], separation)
-                pushing = bool(np.any(convex_overlap(self.model.footprint(*first), corners)))
+                pushing = bool(np.any(solids.overlap(self.model.footprint(*first))))
                 for _ in range(0 if pushing else _BISECTION_STEPS):   # already at contact
                     mid = 0.5 * (low + high)
                     trial = arc_pose(*self._pose, mid * ground[0], mid * ground[1], separation)
-                    if np.any(convex_overlap(self.model.footprint(*trial), corners)):
+                    if np.any(solids.overlap(self.model.footprint(*trial))):
                         high = mid
                     else:
                         low = mid
@@ -169,11 +187,13 @@ class World:
                 rotation = rotation * low
                 self.model.stall()
                 contact = True
+                distances, overlaps = solids.distance(self.model.footprint(*new_pose))
             self.model.add_rotation(rotation)
             self._pose = new_pose
             self.time = t_next
-            self._clearance = self._footprint_clearance(self.model.footprint(*new_pose),
-                                                        corners)
+            self._overlapping = bool(np.any(overlaps))
+            self._clearance = float(distances.min()) if len(distances) else math.inf
+            self._clearance_of = solids
             self.min_clearance = min(self.min_clearance, self._clearance)
             contact = contact or self._clearance < CONTACT_TOLERANCE
             if contact and not self._in_contact:
@@ -284,12 +304,12 @@ class World:
         if ball is not None:
             centre = ball.path.position(self.time)
             spheres.append(Sphere(centre, ball.radius, ball.colour))
-            _, in_front = self._line_of_sight(pose, centre, boxes)
-            behind.append(in_front)
+            behind.append(self._boxes_in_front(pose, centre, ball.radius, boxes))
         for distractor in self.scenario.distractors:
             if distractor.kind == 'ball':
                 spheres.append(Sphere(distractor.position, distractor.radius, distractor.colour))
-                behind.append(self._line_of_sight(pose, distractor.position, boxes)[1])
+                behind.append(self._boxes_in_front(pose, distractor.position,
+                                                   distractor.radius, boxes))
         return self.camera.render(pose, self._wall_boxes, boxes, spheres, self.rng, behind)
 
     def ground_truth(self) -> GroundTruth:
@@ -351,6 +371,12 @@ class World:
             self._solid = np.concatenate([obstacles, self._wall_corners], axis=0)
         return self._solid
 
+    def _solid_set(self, corners: np.ndarray) -> ConvexSet:
+        """:class:`ConvexSet` of ``corners``, built once per change of the solid world."""
+        if self._solid_sets is None or self._solid_sets[0] is not corners:
+            self._solid_sets = (corners, ConvexSet(corners))
+        return self._solid_sets[1]
+
     @staticmethod
     def _footprint_clearance(footprint: np.ndarray, corners: np.ndarray) -> float:
         if corners.shape[0] == 0:
@@ -386,6 +412,30 @@ class World:
                 crossing.append(index)
                 hidden = hidden or not box.glass
         return hidden, crossing
+
+    def _boxes_in_front(self, pose: tuple, centre: tuple, radius: float,
+                        boxes: list[Box]) -> list[int]:
+        """Indices of the boxes in front of any part of a sphere's outline as the camera sees
+        it: the boxes crossing the line of sight to its centre or to one of eight points of
+        its silhouette (the rim, across and along the line of sight's vertical plane). The
+        camera paints the sphere after every other box: a box behind the ball whose nearest
+        corner is nearer to the camera than the ball's centre (the legs of the person
+        carrying it, seen at an angle) must not be painted over the ball."""
+        if not boxes:
+            return []
+        dx, dy = centre[0] - pose[0], centre[1] - pose[1]
+        norm = math.hypot(dx, dy)
+        if norm < 1e-9:
+            return self._line_of_sight(pose, centre, boxes)[1]
+        across = (-dy / norm, dx / norm)
+        front: set[int] = set()
+        for angle in np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False):
+            side, up = radius * math.cos(angle), radius * math.sin(angle)
+            point = (centre[0] + side * across[0], centre[1] + side * across[1],
+                     centre[2] + up)
+            front.update(self._line_of_sight(pose, point, boxes)[1])
+        front.update(self._line_of_sight(pose, centre, boxes)[1])
+        return sorted(front)
 
 
 def _box_rect(box: Box) -> tuple[float, float, float, float, float]:
