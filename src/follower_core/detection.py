@@ -32,6 +32,7 @@ Where this differs from, or fills in, the paper:
 """
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Mapping
 
@@ -76,6 +77,7 @@ class DetectorParams:
     min_fill: float = 0.7          # fill a clean blob needs for the sub-pixel refinement
     min_score: float = 0.3         # fill x outline a candidate needs to count as the ball
     min_outline: float = 0.5       # fraction of the circle that must be a mask edge
+    min_chroma: float = 0.0        # CIELAB chroma the ball's colour needs (0 = off; calibrated)
     grow_hue_margin: int = 6       # hue units the band is widened by when growing a blob
     grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
     grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
@@ -182,6 +184,10 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                       low=0.0, high=1.0),
     'min_outline': dict(description='fraction of a circle that must be a mask edge (inside '
                         'ball-coloured, just outside not)', low=0.0, high=1.0),
+    'min_chroma': dict(description="CIELAB chroma (a*b* distance from grey) a candidate's "
+                       'mean colour needs: dark or faintly tinted clutter that the HSV band '
+                       'admits is hardly coloured (0 = off; calibrate_color sets it from the '
+                       "ball's own chroma)", low=0.0, high=180.0),
     'grow_hue_margin': dict(description="hue units the band widens by when a blob grows into "
                             "the ball's highlight and shadow", low=0, high=90),
     'grow_s_factor': dict(description='s_min x this is the grown band\'s lower saturation',
@@ -275,6 +281,18 @@ def _hsv_band(hsv: np.ndarray, h_min: int, s_min: int, v_min: int, h_max: int, s
                           cv2.inRange(hsv, (0, s_min, v_min), (h_max, s_max, v_max)))
 
 
+_LAB_READY = False
+
+
+def _warm_lab() -> None:
+    """OpenCV builds its 8-bit Lab tables on the first conversion (~0.2 s): done once, when a
+    detector with the chroma gate on is built, so that no frame pays for it (``_chroma``)."""
+    global _LAB_READY
+    if not _LAB_READY:
+        cv2.cvtColor(np.zeros((1, 1, 3), np.uint8), cv2.COLOR_BGR2LAB)
+        _LAB_READY = True
+
+
 class BallDetector:
     """Fig. 2 detector: ``detect(frame_bgr)`` returns the best-matching :class:`Ball` or None.
 
@@ -284,6 +302,8 @@ class BallDetector:
 
     def __init__(self, params: DetectorParams | None = None) -> None:
         self.params = params if params is not None else DetectorParams()
+        if self.params.min_chroma > 0.0:
+            _warm_lab()
         p = self.params
         self._open = (cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.morph_kernel,) * 2)
                       if p.morph_kernel > 1 else None)
@@ -346,7 +366,9 @@ class BallDetector:
             if best is not None and _rank_bound(boxes[index]) <= best_rank:
                 continue
             for candidate in self._examine(hsv, mask, contours[index], boxes[index], borders):
-                if candidate.score >= params.min_score and _rank(candidate) > best_rank:
+                if candidate.score >= params.min_score and _rank(candidate) > best_rank \
+                        and (params.min_chroma <= 0.0
+                             or _chroma(frame, mask, candidate) >= params.min_chroma):
                     best, best_rank = candidate, _rank(candidate)
         if best is None or best.score < params.min_score:
             return None
@@ -573,6 +595,35 @@ class BallDetector:
                 radius = float(np.sqrt(area / np.pi))
         return _Candidate(float(x), float(y), float(radius), float(score), float(visible),
                           float(fill), float(outline), not refine)
+
+
+def _chroma(frame: np.ndarray, mask: np.ndarray, candidate: _Candidate) -> float:
+    """How coloured a candidate is: the CIELAB chroma (a*b* distance from grey) of the mean
+    colour of the ball-coloured pixels of the square inscribed in its disc (half side 0.7 r,
+    at least 1 px); infinite when there is none (nothing to judge). HSV saturation is
+    (max - min) / max, so a dark pixel with a faint tint, or with sensor noise, has a high
+    saturation: dark clutter and faintly tinted walls pass the HSV band while hardly being
+    coloured at all."""
+    height, width = mask.shape
+    half = max(0.7 * candidate.radius, 1.0)
+    x0, x1 = max(int(candidate.x - half + 0.5), 0), min(int(candidate.x + half + 0.5) + 1, width)
+    y0, y1 = max(int(candidate.y - half + 0.5), 0), min(int(candidate.y + half + 0.5) + 1, height)
+    if x1 <= x0 or y1 <= y0:
+        return float('inf')
+    inside = mask[y0:y1, x0:x1]
+    if not cv2.countNonZero(inside):
+        return float('inf')
+    return lab_chroma(cv2.mean(frame[y0:y1, x0:x1], mask=inside)[:3])
+
+
+def lab_chroma(bgr: tuple[float, ...] | np.ndarray) -> float:
+    """CIELAB chroma (distance of a*b* from grey) of one BGR colour (0..255): how coloured
+    it is, whatever its brightness. One 8-bit conversion (OpenCV's 8-bit Lab: a* + 128,
+    b* + 128; its float conversion costs about 0.4 ms per call on one thread)."""
+    blue, green, red = (float(v) for v in bgr)
+    lab = cv2.cvtColor(np.array([[[blue + 0.5, green + 0.5, red + 0.5]]], np.uint8),
+                       cv2.COLOR_BGR2LAB)[0, 0]
+    return math.hypot(int(lab[1]) - 128, int(lab[2]) - 128)
 
 
 def _priority(contour: np.ndarray, box: tuple[int, int, int, int]) -> float:
