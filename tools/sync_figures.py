@@ -1,0 +1,93 @@
+"""Refresh the sourced figures of README.md and docs/evaluation.md from their JSON files.
+
+A quoted figure carries its source right after it (test/core/test_evaluation_doc.py checks them):
+``0.135<!-- json file="bench/results/pi_step.json" path="cases/<name>/settling_time"
+fmt="{:.3f}" -->``, and a copied table follows ``<!-- table file="bench/results/x.md" -->``.
+After a benchmark has been re-run, ``python tools/sync_figures.py --write`` puts the new values
+in place (each copied row by the file's row with the same first cell); without ``--write`` it
+lists what would change. The prose around a figure is not touched: read the diff.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCUMENTS = ('README.md', 'docs/evaluation.md')
+NUMBER = re.compile(r'(\S+?)(<!--\s*json\s+file="([^"]+)"\s+path="([^"]+)"\s+fmt="([^"]+)"\s*-->)')
+TABLE = re.compile(r'(<!--\s*table\s+file="([^"]+)"\s*-->\n)((?:\|.*\n)+)')
+WRAP = '*(),'
+
+
+def _lookup(document: object, path: str) -> object:
+    value = document
+    for part in path.split('/'):
+        value = value[int(part)] if isinstance(value, list) else value[part]
+    return value
+
+
+def _key(line: str) -> tuple[str, ...]:
+    return tuple(cell.strip() for cell in line.split('|')[1:3])
+
+
+def _fresh_table(source: str, rows: str) -> str:
+    """The doc's table ``rows`` as the source file has it now: from the source tables with the
+    same header, the rows with the same first two cells as the doc's, in the doc's order."""
+    lines = rows.splitlines()
+    by_key: dict[tuple[str, ...], str] = {}
+    for block in re.findall(r'(?:^\|.*\n)+', source, flags=re.MULTILINE):
+        table = block.splitlines()
+        if table[0] == lines[0]:
+            by_key.update((_key(line), line) for line in table[2:])
+    if not by_key:
+        raise ValueError(f'no table with the header {lines[0]!r}')
+    kept = [by_key.get(_key(line)) for line in lines[2:]]
+    return '\n'.join(lines[:2] + [line for line in kept if line is not None]) + '\n'
+
+
+def sync(text: str) -> tuple[str, list[str]]:
+    """The text with every sourced figure and copied table refreshed, and what changed."""
+    cache: dict[str, object] = {}
+    changes: list[str] = []
+
+    def number(match: re.Match) -> str:
+        shown, marker, file, path, fmt = match.groups()
+        if file not in cache:
+            cache[file] = json.loads((ROOT / file).read_text(encoding='utf-8'))
+        value = fmt.format(_lookup(cache[file], path))
+        core = shown.strip(WRAP)
+        if core == value:
+            return match.group(0)
+        start = shown.find(core)
+        changes.append(f'{file}:{path}: {core} -> {value}')
+        return shown[:start] + value + shown[start + len(core):] + marker
+
+    def table(match: re.Match) -> str:
+        marker, file, rows = match.groups()
+        fresh = _fresh_table((ROOT / file).read_text(encoding='utf-8'), rows)
+        if fresh != rows:
+            changes.append(f'{file}: table')
+        return marker + fresh
+
+    return NUMBER.sub(number, TABLE.sub(table, text)), changes
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--write', action='store_true', help='rewrite the documents')
+    args = parser.parse_args(argv)
+    for name in DOCUMENTS:
+        path = ROOT / name
+        text, changes = sync(path.read_text(encoding='utf-8'))
+        for change in changes:
+            print(f'{name}: {change}')
+        if args.write and changes:
+            path.write_text(text, encoding='utf-8')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
