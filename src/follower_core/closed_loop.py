@@ -38,27 +38,37 @@ from typing import Any
 
 import numpy as np
 
+from follower_core.ball_detector_params import NODE_TABLE as DETECTOR_NODE_TABLE
+from follower_core.camera_params import CAMERA_TABLE
 from follower_core.detection import BallDetector, DetectorParams
+from follower_core.hardware_params import MOTOR_TABLE, ULTRASONIC_TABLE
 from follower_core.kinematics import DiffDriveKinematics, limit_wheel_speeds
 from follower_core.odometry import EncoderOdometry
-from follower_core.pi_controller import VelocityPIController
-from follower_core.planner_config import GUARDED, WATCHDOG_PERIOD, LoopSettings
+from follower_core.parameters import defaults
+from follower_core.pi_controller import PI_TABLE, VelocityPIController
+from follower_core.planner_config import GUARDED, TIME_STEP, WATCHDOG_PERIOD, LoopSettings
 from follower_core.planning import PlanningLoop
 from follower_core.robot import RobotParams
 from follower_core.search import PHASES
 from follower_core.sim import Scenario, World, load_scenario
 from follower_core.sim.evaluation import REACH_DISTANCE
+from follower_core.sim.node_parameters import SIM_WORLD_TABLE
+from follower_core.tracking import BallTracker, TrackerParams
 
 # A policy maps the planner's feature row [left cm, right cm, x_angle px, close] to the
 # desired (v m/s, omega rad/s); a labeler has the same signature (it is never executed).
 Policy = Callable[[np.ndarray], tuple[float, float]]
+# Called at every camera frame with (time s, the world, the rendered BGR frame, the detector's
+# Ball or None, the (v, omega) command the loop holds): for videos and inspection.
+FrameHook = Callable[[float, World, np.ndarray, Any, tuple[float, float]], None]
 
-PHYSICS_RATE = 100.0     # Hz, sim_world physics_rate
-CAMERA_RATE = 15.0       # Hz, camera frame_rate
-SONAR_RATE = 10.0        # Hz, ultrasonic rate
-ENCODER_RATE = 50.0      # Hz, motor_driver encoder_rate (odometry follows it)
-CONTROL_RATE = 50.0      # Hz, pi_controller control_rate
-TIME_STEP = 0.5          # s, planner time_step (the paper's 0.5 s, section 5.6)
+# The node graph's rates: each node's default, from its parameter table.
+PHYSICS_RATE = defaults(SIM_WORLD_TABLE)['physics_rate']       # Hz, sim_world
+CAMERA_RATE = defaults(CAMERA_TABLE)['frame_rate']            # Hz, camera
+SONAR_RATE = defaults(ULTRASONIC_TABLE)['rate']               # Hz, ultrasonic
+ENCODER_RATE = defaults(MOTOR_TABLE)['encoder_rate']          # Hz, motor_driver (odometry too)
+CONTROL_RATE = defaults(PI_TABLE)['control_rate']             # Hz, pi_controller
+NODE_TRACKS = defaults(DETECTOR_NODE_TABLE)['track']           # ball_detector: track frames
 
 # Episode columns recorded once per planner step.
 STEP_FIELDS = ('time', 'x', 'y', 'theta', 'ball_distance', 'collision', 'clearance',
@@ -184,7 +194,8 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                 record: bool = True, robot: RobotParams | None = None,
                 detector: DetectorParams | None = None, time_step: float = TIME_STEP,
                 duration: float | None = None, sensor_timeout: float = 1.0,
-                trace: bool = False, guard: LoopSettings = GUARDED) -> Episode:
+                trace: bool = False, guard: LoopSettings = GUARDED,
+                on_frame: FrameHook | None = None, track: bool | None = None) -> Episode:
     """Drive ``policy`` through ``scenario`` with the node graph's rates (module docstring).
 
     ``seed`` seeds the world (None: the scenario's) and, offset, the execution noise. The
@@ -195,7 +206,10 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
     noise goes in before the search and the safety layer, as a network's error would.
     ``UNGUARDED`` (follower_core.planner_config) is the loop of the demonstration recipe.
     ``record=False`` skips the per-step rows (evaluation only needs the summary); ``trace``
-    keeps the 50 Hz true pose and twist for plots.
+    keeps the 50 Hz true pose and twist for plots; ``on_frame`` (:data:`FrameHook`) sees every
+    camera frame and its detection. ``track`` (None: the ball_detector node's default, on)
+    runs the frames through the node's :class:`~follower_core.tracking.BallTracker`, as the
+    node does; False detects every frame on its own.
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
@@ -217,6 +231,10 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
     camera_period = 1.0 / CAMERA_RATE
 
     ball_detector = BallDetector(detector or DetectorParams())
+    if NODE_TRACKS if track is None else track:
+        find_ball = BallTracker(ball_detector, TrackerParams()).update
+    else:
+        find_ball = ball_detector.detect
     settings = dataclasses.replace(
         guard, time_step=float(time_step), sensor_timeout=float(sensor_timeout),
         safety=dataclasses.replace(guard.safety, max_linear_speed=robot.max_linear_speed,
@@ -273,7 +291,10 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
         # -- sensors sample the world at `now` ------------------------------------------------
         if now >= next_frame - 1e-9:
             next_frame += camera_period
-            ball = ball_detector.detect(world.render_camera())
+            frame = world.render_camera()
+            ball = find_ball(frame)
+            if on_frame is not None:
+                on_frame(now, world, frame, ball, desired)
             if ball is not None and inputs.update_ball(ball.x, now):
                 ball_seen_since_step = True
                 blind_travel = 0.0
