@@ -29,22 +29,27 @@ def _lookup(document: object, path: str) -> object:
     return value
 
 
-def _key(line: str) -> tuple[str, ...]:
-    return tuple(cell.strip() for cell in line.split('|')[1:3])
+def _cells(line: str) -> list[str]:
+    return [cell.strip() for cell in line.split('|')[1:-1]]
 
 
 def _fresh_table(source: str, rows: str) -> str:
     """The doc's table ``rows`` as the source file has it now: from the source tables with the
-    same header, the rows with the same first two cells as the doc's, in the doc's order."""
+    same header, the rows with the doc rows' key (the first cell, or the first two where the
+    first repeats, as source and detector do), in the doc's order."""
     lines = rows.splitlines()
-    by_key: dict[tuple[str, ...], str] = {}
-    for block in re.findall(r'(?:^\|.*\n)+', source, flags=re.MULTILINE):
-        table = block.splitlines()
-        if table[0] == lines[0]:
-            by_key.update((_key(line), line) for line in table[2:])
-    if not by_key:
+    table_rows = [line for block in re.findall(r'(?:^\|.*\n)+', source, flags=re.MULTILINE)
+                  if block.splitlines()[0] == lines[0] for line in block.splitlines()[2:]]
+    if not table_rows:
         raise ValueError(f'no table with the header {lines[0]!r}')
-    kept = [by_key.get(_key(line)) for line in lines[2:]]
+    firsts = [_cells(line)[0] for line in table_rows]
+
+    def key(line: str) -> tuple[str, ...]:
+        cells = _cells(line)
+        return tuple(cells[:2]) if firsts.count(cells[0]) > 1 else (cells[0],)
+
+    by_key = {key(line): line for line in table_rows}
+    kept = [by_key.get(key(line)) for line in lines[2:]]
     return '\n'.join(lines[:2] + [line for line in kept if line is not None]) + '\n'
 
 
