@@ -136,10 +136,26 @@ class DiffDriveModel:
         v_r were wheel *angular* rates; with angular rates both need R:
         v = R (w_l + w_r) / 2, omega = R (w_r - w_l) / L (consistent with eqs. 12-14).
         """
-        r = self.robot.wheel_radius * self.config.wheel_radius_scale
-        sep = self.robot.wheel_separation * self.config.wheel_separation_scale
+        r, sep = self.true_wheel_radius, self.true_wheel_separation
         left, right = self.wheel_speed
         return r * (left + right) / 2.0, r * (right - left) / sep
+
+    @property
+    def true_wheel_radius(self) -> float:
+        """The build's wheel radius (m): the description's, scaled by the model config."""
+        return self.robot.wheel_radius * self.config.wheel_radius_scale
+
+    @property
+    def true_wheel_separation(self) -> float:
+        """The build's wheel separation (m): the description's, scaled by the model config."""
+        return self.robot.wheel_separation * self.config.wheel_separation_scale
+
+    @property
+    def footprint_reach(self) -> float:
+        """Distance (m) from base_link to the footprint's farthest corner."""
+        config = self.config
+        return math.hypot(abs(config.footprint_offset_x) + 0.5 * config.footprint_length,
+                          0.5 * config.footprint_width)
 
     def footprint(self, x: float, y: float, theta: float) -> np.ndarray:
         """Footprint rectangle corners (4, 2) at a pose."""

@@ -82,10 +82,6 @@ class World:
         self._checked_corners: np.ndarray | None = None
         self._overlapping = False
         self._clearance_of: ConvexSet | None = None      # the solids self._clearance is to
-        config = scenario.robot_model                     # farthest footprint point from base
-        self._footprint_reach = math.hypot(abs(config.footprint_offset_x)
-                                           + 0.5 * config.footprint_length,
-                                           0.5 * config.footprint_width)
         self._solid_sets: tuple[np.ndarray, ConvexSet] | None = None
         self._solid_source: np.ndarray | None = None
         self._solid: np.ndarray | None = None
@@ -139,8 +135,7 @@ class World:
         count = max(1, math.ceil(dt / self.scenario.robot_model.max_substep - 1e-9))
         h = dt / count
         config = self.scenario.robot_model
-        radius = self.robot.wheel_radius * config.wheel_radius_scale
-        separation = self.robot.wheel_separation * config.wheel_separation_scale
+        radius, separation = self.model.true_wheel_radius, self.model.true_wheel_separation
         for _ in range(count):
             rotation = self.model.advance_wheels(h)
             traction = np.ones(2)
@@ -165,7 +160,7 @@ class World:
             # No point of the footprint moves further than the sweep: with more clearance than
             # that (measured against these same solids) the new pose cannot overlap anything.
             sweep = math.hypot(new_pose[0] - self._pose[0], new_pose[1] - self._pose[1]) + \
-                abs(new_pose[2] - self._pose[2]) * self._footprint_reach
+                abs(new_pose[2] - self._pose[2]) * self.model.footprint_reach
             disjoint = not self._overlapping and solids is self._clearance_of and \
                 self._clearance > 2.0 * sweep + 1e-6
             distances, overlaps = solids.distance(self.model.footprint(*new_pose),
