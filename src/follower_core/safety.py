@@ -132,7 +132,8 @@ class EchoMemory:
     def __init__(self, sonar: SonarConfig | None = None) -> None:
         self.sonar = sonar or SonarConfig()
         self.pose = (0.0, 0.0, 0.0)          # x, y, theta of base_link in the memory frame
-        self.points: list[tuple] = []   # (x, y, stamp[, edge guess])
+        # (x, y, stamp, edge): edge is True for a cone-edge guess, False for the axis echo
+        self.points: list[tuple[float, float, float, bool]] = []
 
     def clear(self) -> None:
         """Forget every echo."""
@@ -189,7 +190,7 @@ class EchoMemory:
             dx, dy = point[0] - sx, point[1] - sy
             bearing = math.atan2(dy, dx) - axis
             off = math.atan2(math.sin(bearing), math.cos(bearing))
-            if len(point) > 3 and point[3] and abs(off) < inner and math.hypot(dx, dy) < limit:
+            if point[3] and abs(off) < inner and math.hypot(dx, dy) < limit:
                 continue
             kept.append(point)
         self.points = kept
@@ -204,7 +205,7 @@ class EchoMemory:
         x, y, theta = self.pose
         c, s = math.cos(theta), math.sin(theta)
         return [(c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y))
-                for px, py, *_ in self.points]
+                for px, py, _, _ in self.points]
 
 
 def _towards(target: float, previous: float, step: float) -> float:

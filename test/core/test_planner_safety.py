@@ -151,7 +151,7 @@ def test_search_counts_the_published_turn_and_turns_the_other_way_when_refused()
     # refused turn nor end in 'wait' before a whole turn has really been published (it goes
     # the other way meanwhile). Counted from its requests it waited after 4.8 rad.
     loop = PlanningLoop(lambda f: (0.0, 0.0))
-    loop.safety.memory.points = [(0.06, -0.08, 1.0)]
+    loop.safety.memory.points = [(0.06, -0.08, 1.0, False)]
     feed(loop, 0.0, x_angle=300.0)                 # last seen right of the centre: CW first
     published, phases, wait_at, first_turn = {'cw': 0.0, 'ccw': 0.0}, [], None, None
     for tick in range(1, 1101):                    # 22 s in 20 ms ticks, like the node
@@ -257,7 +257,7 @@ def test_table_defaults_come_from_the_code_that_uses_them():
 
 def test_a_remembered_point_in_the_straight_path_turns_the_robot_away():
     layer = SafetyLayer()
-    layer.memory.points = [(0.2, -0.02, 0.0)]        # ahead, right of the centre line
+    layer.memory.points = [(0.2, -0.02, 0.0, False)]        # ahead, right of the centre line
     v, omega = layer.zone_limit((0.2, 0.0), view())
     assert v == 0.2 and omega >= 0.4 and 'in the path' in layer.reason
     # Facing something live (slow-down zone): the front zones decide, no steering.
@@ -287,8 +287,8 @@ def test_a_live_range_clears_remembered_points_its_cone_hears_through():
 
 def test_turning_in_place_is_refused_only_towards_a_point_a_corner_can_reach():
     layer = SafetyLayer()
-    layer.memory.points = [(0.06, -0.08, 0.0)]       # 2 cm beside the front-right corner
+    layer.memory.points = [(0.06, -0.08, 0.0, False)]       # 2 cm beside the front-right corner
     assert layer.zone_limit((0.0, -1.0), view()) == (0.0, 0.0)     # CW swings into it
     assert layer.zone_limit((0.0, 1.0), view()) == (0.0, 1.0)
-    layer.memory.points = [(0.05, -0.16, 0.0)]       # beside, beyond the corners' reach
+    layer.memory.points = [(0.05, -0.16, 0.0, False)]  # beside, beyond the corners' reach
     assert layer.zone_limit((0.0, -1.0), view()) == (0.0, -1.0)
