@@ -80,9 +80,8 @@ class BallDetectorNode(Node):
         return None
 
     def _apply(self, values: dict[str, Any], changed: set[str]) -> None:
-        """Rebuild the detector and the tracker from the values. The tracker keeps its track
-        (a tuning change must not make a tracked ball vanish until it is confirmed again)
-        unless the frame size changed (its coordinates would no longer hold)."""
+        """Rebuild the detector from the values and retune the tracker (BallTracker.retune:
+        it keeps its track unless the frame size changed)."""
         params = DetectorParams.from_dict({k: v for k, v in values.items()
                                            if k in DETECTOR_NAMES})
         tracker_params = TrackerParams(**{k: v for k, v in values.items()
@@ -91,8 +90,8 @@ class BallDetectorNode(Node):
         self.detector = BallDetector(params)
         if not values['track']:
             self.tracker = None
-        elif old is not None and old.detector.params.frame_size == params.frame_size:
-            old.detector, old.params = self.detector, tracker_params
+        elif old is not None:
+            old.retune(self.detector, tracker_params)
         else:
             self.tracker = BallTracker(self.detector, tracker_params)
 

@@ -115,6 +115,15 @@ class BallTracker:
         self.params = params if params is not None else TrackerParams()
         self.reset()
 
+    def retune(self, detector: BallDetector, params: TrackerParams) -> None:
+        """Use a new detector and thresholds (live parameters). The track is kept (a tuning
+        change must not make a tracked ball vanish until it is confirmed again) unless the
+        frame size changed: its coordinates would no longer hold."""
+        same_frame = detector.params.frame_size == self.detector.params.frame_size
+        self.detector, self.params = detector, params
+        if not same_frame:
+            self.reset()
+
     def reset(self) -> None:
         """Forget the track (e.g. after the camera moved abruptly)."""
         self._last: Ball | None = None       # last sighting of the tracked ball

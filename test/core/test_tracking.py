@@ -49,6 +49,18 @@ def test_a_lost_ball_reports_none_and_the_track_is_dropped() -> None:
     assert not tracker.tracking
 
 
+def test_retuning_keeps_the_track_unless_the_frame_size_changes() -> None:
+    tracker = BallTracker(BallDetector(DetectorParams()))
+    tracker.update(scene(100, 100, 15))
+    assert tracker.update(scene(100, 100, 15, seed=1)) is not None
+    tracker.retune(BallDetector(DetectorParams(min_score=0.35)), TrackerParams(max_misses=5))
+    assert tracker.tracking and tracker.params.max_misses == 5
+    assert tracker.update(scene(101, 100, 15, seed=2)) is not None   # no new confirmation
+    tracker.retune(BallDetector(DetectorParams(frame_width=640, frame_height=480)),
+                   TrackerParams())
+    assert not tracker.tracking      # the old track's coordinates are of another frame size
+
+
 def test_a_second_ball_elsewhere_is_found_when_the_first_leaves() -> None:
     tracker = BallTracker(BallDetector(DetectorParams()), TrackerParams(confirm_frames=1))
     assert tracker.update(scene(60, 60, 15)) is not None
