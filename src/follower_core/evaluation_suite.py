@@ -41,6 +41,7 @@ from follower_core.detection import DetectorParams
 from follower_core.sim import Scenario, load_scenario, random_scenario
 from follower_core.sim.evaluation import REST_SPEED
 from follower_core.sim.geometry import rect_corners
+from follower_core.sim.scenario_model import STOP_DECELERATION, STOP_MARGIN, STOP_REACTION_TIME
 
 SHIPPED_SCENARIOS = ('env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
                      'ball_behind_obstacle')
@@ -69,7 +70,8 @@ SUDDEN_UNAVOIDABLE = 0.05    # m, a sudden obstacle appearing closer than this i
 # How the benchmark's random sudden obstacles appear (scenario_model.stopping_distance).
 SUDDEN_RULE = ('appear_rule stoppable: at appear_at, or later once the footprint is at least '
                'STOP_MARGIN + v STOP_REACTION_TIME + v^2 / (2 STOP_DECELERATION) from it '
-               '(0.05 m + v 0.6 s + v^2 / 2 m/s^2, v the true forward speed)')
+               f'({STOP_MARGIN:g} m + v {STOP_REACTION_TIME:g} s + v^2 / '
+               f'{2 * STOP_DECELERATION:g} m/s^2, v the true forward speed)')
 REACTION_DV = 0.02           # m/s slower than without the obstacle
 REACTION_DOMEGA = 0.10       # rad/s turned away compared with the run without the obstacle
 
