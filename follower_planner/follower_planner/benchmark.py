@@ -35,16 +35,17 @@ from typing import Any
 import numpy as np
 
 from follower_core import evaluation_suite as suite
+from follower_core.closed_loop import CAMERA_RATE
 
 PACKAGE = 'follower_planner'
 RESULTS = Path('bench') / 'results'
 # The ROS subset: every shipped scenario (world seed 1) and the first 7 reserved random ones.
 ROS_SUBSET = tuple(f'{name}:1' for name in suite.SHIPPED_SCENARIOS) + tuple(
     f'random:{seed}:1' for seed in suite.reserved_random_seeds(7))
-# A ROS run whose detector processed fewer frames than this fraction of the camera's 15 fps
+# A ROS run whose detector processed fewer frames than this fraction of the camera's frame rate
 # (frames dropped on a loaded machine: best-effort QoS) is flagged 'starved' in the comparison.
 STARVED_FRACTION = 0.5
-CAMERA_FPS = 15.0
+CAMERA_FPS = CAMERA_RATE        # the camera node's frame_rate default, as the closed loop uses
 PERIODS = (0.5, 0.2, 0.07)      # s; 0.07 s: every camera frame (15 fps = 0.067 s, 10 ms grid)
 
 
@@ -278,7 +279,7 @@ def run_ros(spec: suite.RunSpec, work: Path, *, domain_id: int, real_time_factor
     result: dict[str, Any] = {'key': spec.key, 'policy': spec.policy, 'scenario': spec.scenario,
                               'world_seed': spec.world_seed, 'time_step': spec.time_step,
                               'runner': 'ros_graph', 'wall_seconds': wall,
-                              # detections per simulated second (the camera gives 15 frames)
+                              # detections per simulated second (of CAMERA_FPS frames)
                               'detection_rate': len(detections) / duration if duration else 0.0}
     result.update(suite.metrics(trace, suite.designed_following_distance(scenario)))
     result.update(suite.rule_reaction(scenario, trace,
