@@ -15,9 +15,13 @@ import dataclasses
 import math
 from collections.abc import Callable
 
+from follower_core.sim.camera import CameraConfig
 from follower_core.sim.scenario_model import COLOURS, Obstacle, Scenario
+from follower_core.sim.sonar import SonarConfig
 
 # --- magnitudes (one place) -------------------------------------------------------------------
+_FOV_DEG = f'{math.degrees(CameraConfig().horizontal_fov):.0f}'    # the described camera
+_CONE_DEG = f'{math.degrees(SonarConfig().field_of_view):.0f}'     # the described sonar cone
 CAMERA_FOV_DEG = (56.0, 68.0)      # deg, the description's 62 deg -/+ 10 % (lens tolerance)
 CAMERA_HEIGHT_CHANGE = 0.03        # m higher than described (0.10 m)
 CAMERA_TILT_CHANGE = 0.10          # rad (5.7 deg) more upward tilt than described (0.10 rad)
@@ -77,15 +81,15 @@ def _person(scenario: Scenario) -> Scenario:
 
 
 PERTURBATIONS: dict[str, tuple[str, Callable[[Scenario], Scenario]]] = {
-    'camera_fov_narrow': (f'camera field of view {CAMERA_FOV_DEG[0]:g} deg (62 described)',
+    'camera_fov_narrow': (f'camera field of view {CAMERA_FOV_DEG[0]:g} deg ({_FOV_DEG} described)',
                           lambda s: _camera(s, horizontal_fov=math.radians(CAMERA_FOV_DEG[0]))),
-    'camera_fov_wide': (f'camera field of view {CAMERA_FOV_DEG[1]:g} deg (62 described)',
+    'camera_fov_wide': (f'camera field of view {CAMERA_FOV_DEG[1]:g} deg ({_FOV_DEG} described)',
                         lambda s: _camera(s, horizontal_fov=math.radians(CAMERA_FOV_DEG[1]))),
     'camera_high': (f'camera {100 * CAMERA_HEIGHT_CHANGE:g} cm higher',
                     lambda s: _camera(s, mount_z=s.camera.mount_z + CAMERA_HEIGHT_CHANGE)),
     'camera_tilt': (f'camera tilted {math.degrees(CAMERA_TILT_CHANGE):.1f} deg further up',
                     lambda s: _camera(s, tilt=s.camera.tilt + CAMERA_TILT_CHANGE)),
-    'sonar_wide_beam': (f'sonar cone {math.degrees(SONAR_BEAM):.0f} deg (15 described)',
+    'sonar_wide_beam': (f'sonar cone {math.degrees(SONAR_BEAM):.0f} deg ({_CONE_DEG} described)',
                         lambda s: _sonar(s, field_of_view=SONAR_BEAM)),
     'sonar_noisy': (f'sonar noise {100 * SONAR_NOISE[0]:g} cm, {100 * SONAR_NOISE[1]:g} % missed '
                     'echoes', lambda s: _sonar(s, noise_std=SONAR_NOISE[0],
@@ -102,13 +106,15 @@ PERTURBATIONS: dict[str, tuple[str, Callable[[Scenario], Scenario]]] = {
     'motor_lag_dead_band': (f'motor lag {MOTOR[0]:g} s, dead band {MOTOR[1]:g} rad/s',
                             lambda s: _robot(s, motor_time_constant=MOTOR[0],
                                              motor_dead_band=MOTOR[1])),
-    'wheel_radius_plus5': ('true wheel radius 5 % larger than described',
+    'wheel_radius_plus5': (f'true wheel radius {100 * WHEEL_SCALE:g} % larger than described',
                            lambda s: _robot(s, wheel_radius_scale=1.0 + WHEEL_SCALE)),
-    'wheel_radius_minus5': ('true wheel radius 5 % smaller than described',
+    'wheel_radius_minus5': (f'true wheel radius {100 * WHEEL_SCALE:g} % smaller than described',
                             lambda s: _robot(s, wheel_radius_scale=1.0 - WHEEL_SCALE)),
-    'wheel_separation_plus5': ('true wheel separation 5 % larger than described',
+    'wheel_separation_plus5': (f'true wheel separation {100 * WHEEL_SCALE:g} % larger than '
+                               'described',
                                lambda s: _robot(s, wheel_separation_scale=1.0 + WHEEL_SCALE)),
-    'wheel_separation_minus5': ('true wheel separation 5 % smaller than described',
+    'wheel_separation_minus5': (f'true wheel separation {100 * WHEEL_SCALE:g} % smaller than '
+                                'described',
                                 lambda s: _robot(s, wheel_separation_scale=1.0 - WHEEL_SCALE)),
     'dim_light': (f'brightness x{LIGHT[0]:g}', lambda s: _lighting(s, brightness=LIGHT[0])),
     'bright_light': (f'brightness x{LIGHT[1]:g}', lambda s: _lighting(s, brightness=LIGHT[1])),
