@@ -47,6 +47,7 @@ from follower_core.odometry import EncoderOdometry
 from follower_core.parameters import defaults
 from follower_core.pi_controller import PI_TABLE, VelocityPIController
 from follower_core.planner_config import GUARDED, TIME_STEP, WATCHDOG_PERIOD, LoopSettings
+from follower_core.planner_inputs import PlannerInputs
 from follower_core.planning import PlanningLoop
 from follower_core.robot import RobotParams
 from follower_core.search import PHASES
@@ -193,7 +194,8 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                 execution_noise: ExecutionNoise = NO_NOISE,
                 record: bool = True, robot: RobotParams | None = None,
                 detector: DetectorParams | None = None, time_step: float = TIME_STEP,
-                duration: float | None = None, sensor_timeout: float = 1.0,
+                duration: float | None = None,
+                sensor_timeout: float = PlannerInputs.sensor_timeout,
                 trace: bool = False, guard: LoopSettings = GUARDED,
                 on_frame: FrameHook | None = None, track: bool | None = None) -> Episode:
     """Drive ``policy`` through ``scenario`` with the node graph's rates (module docstring).
