@@ -31,6 +31,10 @@ ALL_NODES['sim_world'] = ('follower_drivers', 'sim_world', 'sim_world.yaml')
 # someone subscribes (the Foxglove bridge asks for the debug image only while a client views it).
 GRAPH_TOPICS = ['camera/image_raw', 'ball/detection', 'ball/close', 'range/left', 'range/right',
                 'wheel/encoders', 'odom', 'cmd_vel', 'cmd_vel_controlled', 'wheel/command']
+# The diagnostics statuses that say the graph is live: the planner plans on live sonar and
+# ball inputs, the controller on live cmd_vel and odom. sim_world holds the world until both
+# are OK (start_when_ready), so a run starts with the robot, however slowly the nodes start.
+READY_STATUSES = ['planner', 'pi_controller']
 SIM_TOPICS = GRAPH_TOPICS + ['/clock', 'sim/ground_truth/odom', 'sim/ground_truth/ball',
                              'sim/collision', 'sim/min_clearance']
 
@@ -66,7 +70,8 @@ def sim_graph(scenario: str, *, real_time_factor: float = 1.0, seed: int = -1,
                          if (drivers_config / cfg).is_file()]
     world_params: dict[str, Any] = {'scenario': scenario, 'real_time_factor': real_time_factor,
                                     'seed': seed, 'duration': float(duration),
-                                    'end_at_rest': float(end_at_rest), 'exit_at_end': True}
+                                    'end_at_rest': float(end_at_rest), 'exit_at_end': True,
+                                    'start_when_ready': ','.join(READY_STATUSES)}
     if summary_file:
         world_params['summary_file'] = summary_file
     if video_file:

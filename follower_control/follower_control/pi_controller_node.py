@@ -17,7 +17,9 @@ reset; no odom for ``odom_timeout`` -> zero wheel command (never drive blind); o
 the physical limits (|v| > margin x max_linear_speed, |omega| > margin x max_angular_speed, or
 non-finite) is a fault -> zero wheel command, logged once per episode, control resumes with the
 first plausible odom; non-finite cmd_vel -> a stop; a zero wheel command is delivered on
-shutdown (follower_ros.shutdown.publish_final).
+shutdown (follower_ros.shutdown.publish_final). The state goes to ``diagnostics`` (status
+``pi_controller``: OK while it controls on live cmd_vel and odom, WARN or ERROR with the cause),
+on every change and once a second.
 """
 from __future__ import annotations
 
@@ -35,6 +37,7 @@ from follower_core import pi_controller as pi
 from follower_core.kinematics import DiffDriveKinematics, limit_wheel_speeds
 from follower_core.parameters import merge, select
 from follower_core.robot import ROBOT_TABLE
+from follower_ros.diagnostics import ERROR, OK, WARN, StatusReporter
 from follower_ros.params import declare_table
 from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
 from follower_ros.runner import main_for
@@ -89,6 +92,7 @@ class PiControllerNode(Node):
             Odometry, 'odom', self._on_odom, SENSOR_QOS)
         self.wheel_publisher = self.create_publisher(JointState, 'wheel/command', COMMAND_QOS)
         self.twist_publisher = self.create_publisher(Twist, 'cmd_vel_controlled', COMMAND_QOS)
+        self.status = StatusReporter(self, 'pi_controller')
         self.timer = self.create_timer(1.0 / p['control_rate'], self._on_timer)
         self.get_logger().info(
             f"pi_controller: kp_v {p['kp_v']:g}, ki_v {p['ki_v']:g}, kp_omega "
@@ -157,12 +161,15 @@ class PiControllerNode(Node):
                 self.last_tick_time = now
             return
         self.last_tick_time = now
+        seconds = now.nanoseconds * 1e-9
         if self._odom_fault is not None:
             self._stop(ODOM_FAULT, log=False)    # logged once by _on_odom
+            self.status.report(ERROR, ODOM_FAULT, seconds)
             return
         if self._age(self.last_odom_time, now) > p['odom_timeout']:
             self._stop(f"no odom for more than odom_timeout ({p['odom_timeout']:g} s): wheels "
                        'stopped, not driving blind')
+            self.status.report(WARN, self._stop_cause, seconds)
             return
         desired = self.desired
         if self._age(self.last_cmd_time, now) > p['cmd_vel_timeout']:
@@ -173,6 +180,9 @@ class PiControllerNode(Node):
             desired = (0.0, 0.0)
         else:
             self._cmd_stale = False
+        level, text = ((WARN, 'no cmd_vel for more than cmd_vel_timeout: desired twist zero')
+                       if self._cmd_stale else (OK, 'controlling on live cmd_vel and odom'))
+        self.status.report(level, text, seconds)
         if self._stop_cause is not None:
             self.get_logger().info(f'inputs are back, control resumes ({self._stop_cause})')
             self._stop_cause = None

@@ -12,6 +12,9 @@ sim_world:
     physics_rate: 100.0       # Hz of simulated time, 10..1000 (read-only)
     real_time_factor: 1.0     # simulated s per wall s, 0.1..100 (live)
     end_at_rest: 0.0          # s at rest at the stopped ball that end the run early; 0: off
+    start_when_ready: ''      # comma-separated diagnostics statuses that must be OK before
+                              # the world starts (it holds still meanwhile); empty: at once
+    ready_timeout: 30.0       # s of holding after which it starts anyway (read-only)
     exit_at_end: true         # exit 0 when the duration is reached
     ground_truth_rate: 50.0   # Hz, /sim/ground_truth/*, /sim/collision, /sim/min_clearance
     topdown_rate: 5.0         # Hz, /sim/topdown while subscribed

@@ -10,6 +10,16 @@ real robot. Ground truth for tests and evaluation goes to sim/... (relative name
 namespace applies; /clock stays absolute as ROS requires); when the scenario's duration is
 reached the node logs the summary of :mod:`follower_core.sim.evaluation`, optionally writes it
 as JSON, and (``exit_at_end``) ends the process with status 0.
+
+With ``start_when_ready`` the world holds still until the listed diagnostics statuses report OK
+(the `sim` launcher lists the planner's and the controller's): the clock runs and the sensors
+report the world as it is at its start, but no scenario time passes and the robot does not
+move. Node start-up and DDS discovery between freshly started processes take seconds on a busy
+machine, and a world that ran meanwhile started the scenario without the robot (seen: the
+planner without ball detections for 3 s while the ball went behind a box). The clock is then
+the hold plus the world's time: ground-truth stamps carry it, and the summary's
+``start_time`` says how long the hold was (scenario times such as obstacle appearances are in
+world time, stamps minus start_time).
 """
 from __future__ import annotations
 
@@ -22,6 +32,7 @@ from collections.abc import Callable
 from typing import Any
 
 import cv2
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -46,6 +57,7 @@ from follower_drivers.motor_driver_node import MotorDriverNode
 from follower_drivers.ultrasonic_node import UltrasonicNode
 from follower_ros.geometry import yaw_to_quaternion
 from follower_ros.params import declare_table
+from follower_ros.qos import COMMAND_QOS
 from follower_ros.runner import run_nodes
 
 # /clock: reliable and transient-local with depth 1, so a late joiner gets the current time at
@@ -98,6 +110,14 @@ class SimWorldNode(Node):
         if self._record_video:
             Path(self._record_video).parent.mkdir(parents=True, exist_ok=True)
 
+        # Start gate: the statuses that must be OK before the world moves (hold meanwhile).
+        self._wait_for = {name.strip() for name in p['start_when_ready'].split(',')
+                          if name.strip()}
+        self._ready: dict[str, bool] = {}
+        self.held = 0.0                    # simulated s of holding before the world started
+        if self._wait_for:
+            self.create_subscription(DiagnosticArray, 'diagnostics', self._on_diagnostics,
+                                     COMMAND_QOS)
         # Pacing: a steady-clock timer (never the ROS clock, which this node itself drives).
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.pacer = RealTimePacer(self.dt, p['real_time_factor'])
@@ -165,9 +185,36 @@ class SimWorldNode(Node):
             self.get_logger().warning(
                 f'physics cannot keep up with real_time_factor {self.pacer.real_time_factor:g}'
                 ': the simulation runs slower than asked')
+        if self._wait_for:
+            self._hold()
+            return
         self._step()
         if self.finished:
             self._finish()
+
+    def _on_diagnostics(self, message: DiagnosticArray) -> None:
+        for status in message.status:
+            if status.name in self._wait_for:
+                self._ready[status.name] = status.level == DiagnosticStatus.OK
+
+    def _hold(self) -> None:
+        """One step of holding: the clock advances, the world does not, until the statuses
+        are OK (or ready_timeout is over); then the world starts at the next step."""
+        self.held += self.dt
+        self._publish_clock()
+        if round(self.held / self.dt) % self.truth_every == 0:
+            self._publish_truth()
+        missing = sorted(name for name in self._wait_for if not self._ready.get(name))
+        if missing and self.held < self.params['ready_timeout'] - 0.5 * self.dt:
+            return
+        if missing:
+            self.get_logger().warning(
+                f'starting the world after holding {self.held:.2f} s without an OK status '
+                f'from {", ".join(missing)} (ready_timeout)')
+        else:
+            self.get_logger().info(f'graph ready after holding {self.held:.2f} s: the world '
+                                   'starts')
+        self._wait_for = set()
 
     def _step(self) -> None:
         with self.lock:
@@ -193,12 +240,12 @@ class SimWorldNode(Node):
             self._record_frame()
 
     def _publish_clock(self) -> None:
-        self.clock_publisher.publish(ClockMessage(clock=sim_stamp(self.world.time)))
+        self.clock_publisher.publish(ClockMessage(clock=sim_stamp(self.held + self.world.time)))
 
     def _publish_truth(self) -> None:
         with self.lock:
             truth = self.world.ground_truth()
-        stamp = sim_stamp(truth.time)
+        stamp = sim_stamp(self.held + truth.time)
         collision = bool(truth.collision)
         if collision and not self._in_collision:
             self.get_logger().warning(f'collision at t={truth.time:.2f} s')
@@ -232,7 +279,7 @@ class SimWorldNode(Node):
 
     def _publish_topdown(self) -> None:
         message = Image(**array_to_image_fields(self._topdown()))
-        message.header.stamp = sim_stamp(self.world.time)
+        message.header.stamp = sim_stamp(self.held + self.world.time)
         message.header.frame_id = 'world'
         self.topdown_publisher.publish(message)
 
@@ -255,8 +302,10 @@ class SimWorldNode(Node):
         """What a run achieved: the numbers of the final log line and of summary_file."""
         with self.lock:
             truth = self.world.ground_truth()
-        return run_summary(self.scenario.name, truth, self.tracker,
-                           end='at_rest' if self._rested else 'duration')
+        summary = run_summary(self.scenario.name, truth, self.tracker,
+                              end='at_rest' if self._rested else 'duration')
+        summary['start_time'] = round(self.held, 6)    # clock time at which the world started
+        return summary
 
     def _finish(self) -> None:
         self._finished_logged = True

@@ -210,6 +210,16 @@ class _Recorder:
         while not self._stop.is_set() and self.context.ok():
             self.executor.spin_once(timeout_sec=0.05)
 
+    def shift(self, start: float) -> None:
+        """Move every recorded time back by ``start`` s and drop what came before it (the
+        hold before the world started)."""
+        def rows(items: list) -> list:
+            return [(row[0] - start, *row[1:]) for row in items if row[0] >= start - 1e-9]
+        self.truth, self.commands = rows(self.truth), rows(self.commands)
+        self.controlled, self.odometry = rows(self.controlled), rows(self.odometry)
+        self.ball = {round(t - start, 6): xy for t, xy in self.ball.items() if t >= start - 1e-9}
+        self.detections = [t - start for t in self.detections if t >= start - 1e-9]
+
     def close(self) -> None:
         import rclpy
         self._stop.set()
@@ -258,6 +268,9 @@ def run_ros(spec: suite.RunSpec, work: Path, *, domain_id: int, real_time_factor
         raise RuntimeError(f'ROS run {spec.key} failed (exit {process.returncode}): '
                            f'{process.stderr[-2000:]}')
     summary = json.loads(summary_file.read_text(encoding='utf-8'))
+    # Clock time = sim_world's hold before the world started + world time: back to world time
+    # (the scenario's, in which obstacle appearances are given); the hold is left out.
+    recorder.shift(float(summary.get('start_time', 0.0)))
     truth = np.array(sorted(recorder.truth))
     ball = np.array([recorder.ball.get(round(t, 6), (np.nan, np.nan)) for t in truth[:, 0]])
     keep = np.isfinite(ball[:, 0])

@@ -9,7 +9,9 @@ MLPs of Tables 1/2 or the LSTM of section 6), the bounded lost-ball search
 says can get past. Every sonar reading, every close flag and a 20 ms watchdog re-check the
 command in force: a silent source stops the robot within ``sensor_timeout`` + 20 ms, a sonar
 in the stop zone at once. Parameters come from follower_core.planner_config.PLANNER_TABLE and
-are all live; a zero twist is the last thing published on shutdown.
+are all live; a zero twist is the last thing published on shutdown. Its state goes to
+``diagnostics`` (status ``planner``: OK while it plans on live inputs, WARN with the stop cause
+otherwise; search phase and safety limit as values), on every change and once per step.
 
     ros2 run follower_planner planner --ros-args --params-file config/planner.yaml
 """
@@ -28,6 +30,7 @@ from follower_core.planner_config import (PLANNER_TABLE, WATCHDOG_PERIOD,
 from follower_core.planner_model import FEATURE_NAMES, KIND_MLP, ModelFormatError
 from follower_core.planners import MLPPlanner, load_planner
 from follower_core.planning import Decision, PlanningLoop
+from follower_ros.diagnostics import OK, WARN, StatusReporter
 from follower_ros.inputs import subscribe_planner_inputs
 from follower_ros.params import declare_table
 from follower_ros.qos import COMMAND_QOS
@@ -95,6 +98,7 @@ class PlannerNode(Node):
                                  reset=self.planner.reset)
         self._logged: tuple[str | None, str, str] = (None, '', 'track')
         self.publisher = self.create_publisher(Twist, 'cmd_vel', COMMAND_QOS)
+        self.status = StatusReporter(self, 'planner', period=values['time_step'])
         subscribe_planner_inputs(self, self.on_range, self.on_detection, self.on_close)
         self.timer = self.create_timer(values['time_step'], self.step)
         self.watchdog = self.create_timer(WATCHDOG_PERIOD, self.check)
@@ -132,6 +136,7 @@ class PlannerNode(Node):
             self.timer.cancel()
             self.destroy_timer(self.timer)
             self.timer = self.create_timer(values['time_step'], self.step)
+            self.status.period = values['time_step']
 
     # -- inputs -------------------------------------------------------------------------------
     def now(self) -> float:
@@ -195,6 +200,10 @@ class PlannerNode(Node):
         if decision.phase != phase:
             logger.info(f'lost-ball search: {phase} -> {decision.phase}')
         self._logged = (decision.stop_cause, decision.limited, decision.phase)
+        self.status.report(OK if decision.stop_cause is None else WARN,
+                           decision.stop_cause or 'planning on live inputs', self.now(),
+                           values=(('search_phase', decision.phase),
+                                   ('safety_limit', decision.limited or 'none')))
 
     def publish(self, v: float, omega: float) -> None:
         message = Twist()

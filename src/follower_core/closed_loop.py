@@ -197,7 +197,8 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                 duration: float | None = None,
                 sensor_timeout: float = PlannerInputs.sensor_timeout,
                 trace: bool = False, guard: LoopSettings = GUARDED,
-                on_frame: FrameHook | None = None, track: bool | None = None) -> Episode:
+                on_frame: FrameHook | None = None, track: bool | None = None,
+                planner_phase: float = 0.0) -> Episode:
     """Drive ``policy`` through ``scenario`` with the node graph's rates (module docstring).
 
     ``seed`` seeds the world (None: the scenario's) and, offset, the execution noise. The
@@ -211,7 +212,9 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
     keeps the 50 Hz true pose and twist for plots; ``on_frame`` (:data:`FrameHook`) sees every
     camera frame and its detection. ``track`` (None: the ball_detector node's default, on)
     runs the frames through the node's :class:`~follower_core.tracking.BallTracker`, as the
-    node does; False detects every frame on its own.
+    node does; False detects every frame on its own. ``planner_phase`` (s, below
+    ``time_step``) delays the planner's steps against the world and the camera, as a planner
+    node's timer is offset by when it started.
     """
     if isinstance(scenario, str):
         scenario = load_scenario(scenario)
@@ -226,6 +229,9 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
     if planner_every < 1 or abs(planner_every / PHYSICS_RATE - time_step) > 1e-9:
         raise ValueError(f'time_step must be a positive multiple of {1 / PHYSICS_RATE} s, '
                          f'got {time_step!r}')
+    phase_ticks = int(round(planner_phase * PHYSICS_RATE))
+    if not 0 <= phase_ticks < planner_every:
+        raise ValueError(f'planner_phase must be in [0, time_step), got {planner_phase!r}')
     sonar_every, encoder_every, control_every = (_every(SONAR_RATE), _every(ENCODER_RATE),
                                                  _every(CONTROL_RATE))
     watchdog_every = _every(1.0 / WATCHDOG_PERIOD)
@@ -318,7 +324,7 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
         if tick == n_ticks:
             break
         # -- planner every time_step (a ROS timer first fires one period after start) -------
-        if tick > 0 and tick % planner_every == 0:
+        if tick > phase_ticks and (tick - phase_ticks) % planner_every == 0:
             decision = loop.plan(now)
             desired = decision.command
             stale = decision.stop_cause is not None

@@ -36,6 +36,15 @@ def test_planner_runs_every_time_step_and_the_robot_follows_its_command():
     assert episode.steps['y'][-1] == pytest.approx(0.0, abs=0.02)
 
 
+def test_planner_phase_shifts_the_planning_steps_as_a_later_started_node_would():
+    """A planner node's timer has its own phase against the camera and the world."""
+    episode = run_episode(corridor(duration=3.0, wall_x=3.0), lambda f: (0.2, 0.0),
+                          guard=UNGUARDED, planner_phase=0.2)
+    np.testing.assert_allclose(episode.steps['time'], [0.7, 1.2, 1.7, 2.2, 2.7])
+    with pytest.raises(ValueError, match='planner_phase'):
+        run_episode(corridor(), lambda f: (0.0, 0.0), planner_phase=0.5)
+
+
 def test_turning_command_turns_counter_clockwise():
     episode = run_episode(corridor(duration=3.0, wall_x=3.0), lambda f: (0.0, 1.0),
                           guard=UNGUARDED)

@@ -7,6 +7,7 @@ import math
 import statistics
 
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
@@ -81,7 +82,13 @@ def test_wheel_command_follows_eq_14_and_stops_on_shutdown(ros: RosHarness) -> N
         f'no final zero wheel command after Ctrl-C\n{ros.process_outputs()}'
 
 
+def _controller_status(diagnostics: list) -> list:
+    return [status for array in diagnostics for status in array.status
+            if status.name == 'pi_controller']
+
+
 def test_no_odometry_means_zero_wheels_and_nan_cmd_vel_means_stop(ros: RosHarness) -> None:
+    diagnostics = ros.subscribe('/diagnostics', DiagnosticArray)
     process, commands, _, cmd_pub, odom_pub = _start(ros)
     state = {'odom': False, 'v': 0.5}
     _feed(ros, [(cmd_pub, lambda: _twist(state['v'], 0.0))])
@@ -90,10 +97,15 @@ def test_no_odometry_means_zero_wheels_and_nan_cmd_vel_means_stop(ros: RosHarnes
     ros.spin_for(0.5)             # /cmd_vel has been arriving for a while: still no odometry
     assert all(set(_wheels(m).values()) == {0.0} for m in commands)
     assert 'not driving blind' in process.output()
+    assert ros.spin_until(lambda: _controller_status(diagnostics), 10.0)
+    status = _controller_status(diagnostics)[-1]
+    assert status.level == DiagnosticStatus.WARN and 'no odom' in status.message, status
 
     state['odom'] = True           # now the loop has a measurement and drives forward
     assert ros.spin_until(lambda: _wheels(commands[-1])['left_wheel_joint'] > 1.0, 10.0), \
         ros.process_outputs()
+    assert ros.spin_until(
+        lambda: _controller_status(diagnostics)[-1].level == DiagnosticStatus.OK, 10.0)
 
     state['v'] = math.nan          # a broken planner output is a stop request
     count = len(commands)

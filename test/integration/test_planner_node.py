@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import pytest
-
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped, Twist
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Range
@@ -101,8 +101,14 @@ def test_close_ball_stops_and_lost_ball_keeps_the_last_x_angle(ros: RosHarness) 
     assert all(message.angular.z < -0.3 for message in cmd[count:])
 
 
+def _planner_status(diagnostics: list) -> list:
+    return [status for array in diagnostics for status in array.status
+            if status.name == 'planner']
+
+
 def test_no_sonar_data_gives_a_zero_twist(ros: RosHarness) -> None:
     cmd = ros.subscribe('/cmd_vel', Twist)
+    diagnostics = ros.subscribe('/diagnostics', DiagnosticArray)
     planner = start_planner(ros)
     inputs = Inputs(ros)
     inputs.wait_for_planner()
@@ -110,8 +116,14 @@ def test_no_sonar_data_gives_a_zero_twist(ros: RosHarness) -> None:
     assert inputs.drive_until(lambda: len(cmd) >= 3, x_angle=300.0, sonar=False), \
         ros.process_outputs()
     assert all(m.linear.x == 0.0 and m.angular.z == 0.0 for m in cmd)
-    # The sonars come up: it drives.
+    # Its diagnostics status says why (what sim_world's start_when_ready waits on).
+    assert inputs.drive_until(lambda: _planner_status(diagnostics), x_angle=300.0, sonar=False)
+    status = _planner_status(diagnostics)[-1]
+    assert status.level == DiagnosticStatus.WARN and 'sonar' in status.message, status
+    # The sonars come up: it drives, and the status turns OK.
     assert inputs.drive_until(lambda: cmd[-1].angular.z < -0.3, x_angle=300.0)
+    assert inputs.drive_until(
+        lambda: _planner_status(diagnostics)[-1].level == DiagnosticStatus.OK, x_angle=300.0)
     # They go silent for longer than sensor_timeout: it stops again.
     assert inputs.drive_until(lambda: cmd[-1].linear.x == 0.0 and cmd[-1].angular.z == 0.0,
                               x_angle=300.0, sonar=False)

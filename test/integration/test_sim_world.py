@@ -9,6 +9,7 @@ import time
 
 import pytest
 import yaml
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
@@ -183,6 +184,54 @@ def test_real_time_factor_params_file_and_end_of_run_summary(ros: RosHarness, tm
     assert {'collisions', 'min_clearance', 'final_ball_distance', 'path_length',
             'ball_reached'} <= set(result)
     assert result['collisions'] == 0 and result['path_length'] < 0.01   # nobody drove it
+
+
+def _status(name: str, level: bytes) -> DiagnosticArray:
+    return DiagnosticArray(status=[DiagnosticStatus(name=name, level=level, message='test')])
+
+
+def test_the_world_holds_still_until_the_graph_reports_ready(ros: RosHarness, tmp_path) -> None:
+    """start_when_ready: the clock runs and the sensors report, the world does not move until
+    the listed diagnostics statuses are OK; its run then takes its own duration from there."""
+    summary = tmp_path / 'summary.json'
+    clock = ros.subscribe('/clock', Clock)
+    ball = ros.subscribe('/sim/ground_truth/ball', PointStamped)
+    images = ros.subscribe('/camera/image_raw', Image, qos_profile_sensor_data)
+    diagnostics = ros.publisher('/diagnostics', DiagnosticArray)
+    # env1's ball leaves its start at 2 s of world time; the run lasts 3 s of world time.
+    sim = _start_sim(ros, real_time_factor=4.0, duration=3.0, summary_file=str(summary),
+                     start_when_ready='planner, pi_controller')
+    ros.wait_for_subscribers(diagnostics)
+    ros.wait_for_messages(clock, 1, timeout=30.0)
+    state = {'planner': DiagnosticStatus.WARN}
+    ros.node.create_timer(0.1, lambda: diagnostics.publish(_status('planner', state['planner'])))
+    assert ros.spin_until(lambda: _clock_time(clock) >= 4.0, 30.0), sim.output()
+    assert sim.returncode is None, sim.output()          # 4 s of clock, no end of a 3 s run
+    assert images, 'the sensors report while the world holds'
+    assert {(m.point.x, m.point.y) for m in ball} == {(ball[0].point.x, ball[0].point.y)}
+    state['planner'] = DiagnosticStatus.OK                # one of the two is not enough
+    assert ros.spin_until(lambda: _clock_time(clock) >= 6.0, 30.0), sim.output()
+    assert sim.returncode is None, sim.output()
+    ros.node.create_timer(0.1, lambda: diagnostics.publish(
+        _status('pi_controller', DiagnosticStatus.OK)))
+    assert ros.spin_until(lambda: sim.returncode is not None, 60.0), sim.output()
+    assert sim.returncode == 0, sim.output()
+    assert 'graph ready after holding' in sim.output()
+    result = json.loads(summary.read_text())
+    assert result['start_time'] >= 6.0 and result['duration'] == pytest.approx(3.0, abs=0.02)
+    start = result['start_time']
+    moved = [m for m in ball if (m.point.x, m.point.y) != (ball[0].point.x, ball[0].point.y)]
+    assert moved and _seconds(moved[0].header.stamp) >= start + 2.0 - 0.05   # world time 2 s
+
+
+def test_a_graph_that_never_reports_ready_starts_after_ready_timeout(
+        ros: RosHarness, tmp_path) -> None:
+    summary = tmp_path / 'summary.json'
+    sim = _start_sim(ros, real_time_factor=4.0, duration=1.0, summary_file=str(summary),
+                     start_when_ready='planner', ready_timeout=2.0)
+    assert sim.wait(timeout=60.0) == 0, sim.output()
+    assert 'without an OK status from planner (ready_timeout)' in sim.output()
+    assert json.loads(summary.read_text())['start_time'] == pytest.approx(2.0, abs=0.02)
 
 
 def test_unknown_scenario_exits_1_with_a_clear_message(ros: RosHarness) -> None:

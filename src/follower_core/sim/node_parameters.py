@@ -24,6 +24,15 @@ SIM_WORLD_TABLE: Table = table(
     Param('end_at_rest', 0.0, 'end the run early once the ball has stopped and the robot has '
           'been at rest within reach of it for this long; 0 = always run the full duration',
           unit='s', low=0.0, high=3600.0),
+    Param('start_when_ready', '', 'comma-separated names of diagnostics statuses (on '
+          'the diagnostics topic) that must each report OK before the world starts; until '
+          'then the clock runs and the sensors report, but the world holds still (robot and '
+          'ball at their start, no scenario time passes), so nodes that start or discover '
+          'each other slowly do not miss the start of the scenario; empty: start at once',
+          read_only=True),
+    Param('ready_timeout', 30.0, 'simulated time of holding after which the world starts '
+          'even if start_when_ready is not met (with a warning naming the statuses)',
+          unit='s', low=0.0, high=3600.0, read_only=True),
     Param('exit_at_end', True, 'end the process (status 0) when the duration is reached; '
           'false: freeze the world and keep running'),
     Param('ground_truth_rate', 50.0, 'rate of the /sim/... ground-truth topics in simulated '
