@@ -7,6 +7,7 @@ ball_detector and the detections must be the recorded ones.
 """
 from __future__ import annotations
 
+import json
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
@@ -81,8 +82,10 @@ def test_the_bag_is_a_rosbag2_mcap_directory_with_every_graph_topic(recorded: Pa
     start, length = info['starting_time']['nanoseconds_since_epoch'], \
         info['duration']['nanoseconds']
     assert stamps[0] == start and stamps[-1] == start + length
-    # Simulated time: the run lasted DURATION s of it (the recorder joins after a second).
-    assert 0 < start and start + length <= DURATION * 1e9 + 0.05e9
+    # Simulated time: the run lasted DURATION s of it after sim_world's hold until the graph
+    # was ready (the summary's start_time); the recorder joins after a second.
+    summary = json.loads((recorded.parent / 'run' / 'summary.json').read_text())
+    assert 0 < start and start + length <= (summary['start_time'] + DURATION) * 1e9 + 0.05e9
     assert length >= 0.4 * DURATION * 1e9, info
     for topic, rate in RATES.items():
         assert counts[topic] >= 0.5 * rate * length * 1e-9, (topic, counts[topic], length)
