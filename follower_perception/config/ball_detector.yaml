@@ -29,7 +29,8 @@ ball_detector:
     grow_hue_margin:  6       # hue units 0..90 a blob may grow by (highlight, shadow)
     grow_s_factor:    0.5     # grown band's lower saturation = s_min x this, 0.0..1.0
     grow_v_factor:    0.5     # grown band's lower value = v_min x this, 0.0..1.0
-    max_candidates:   4       # largest blobs examined per frame, 1..64 (bounds the work)
+    surround_power:   12.0    # rank x (1 - in-band share around it)^this, >= 0.5x; 0.0..64.0
+    max_candidates:   4       # blobs examined per frame, compact and set apart first, 1..64
     max_hough:        2       # blobs per frame that may be grown + get a Hough pass, 0..64
     frame_width:      320     # width in px frames are resized to, 16..4096 (x_angle range)
     frame_height:     240     # height in px frames are resized to, 16..4096

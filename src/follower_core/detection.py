@@ -25,6 +25,12 @@ Where this differs from, or fills in, the paper:
 * Only ``max_candidates`` blobs are examined, in order of area times compactness squared
   (a small far ball must not lose its place to larger ragged clutter), and a blob that cannot
   outrank the best candidate found so far is skipped (bounded, smaller work per frame).
+* The surround test (``surround_power``): a ball stands apart from other ball-coloured
+  pixels, a ball-sized piece of a banner, poster, shirt or foliage does not. A blob's place in
+  the examination order and a candidate's rank are multiplied by ``(1 - f) ** surround_power``
+  (at least ``SURROUND_FLOOR``, one half), f = the share of its surroundings in the HSV band
+  before the opening (for a blob, a frame around its bounding box; for a circle, points at 1.5
+  and 2 radii).
 * The chosen circle's centre and radius are refined from its mask blob when the blob is that
   circle alone (centroid and area-equivalent radius, sub-pixel), because Hough radii are coarse.
 * The paper's Fig. 4/5 text swaps red and far once; physically, red = close (radius above the
@@ -81,6 +87,7 @@ class DetectorParams:
     grow_hue_margin: int = 6       # hue units the band is widened by when growing a blob
     grow_s_factor: float = 0.5     # s_min x this is the grown band's lower saturation
     grow_v_factor: float = 0.5     # v_min x this is the grown band's lower value
+    surround_power: float = 12.0   # rank x (1 - ball-coloured share around it)^this, >= 0.5x
     max_candidates: int = 4        # blobs examined per frame, compact first (bounds work)
     max_hough: int = 2             # blobs per frame that may be grown and get a Hough pass
     frame_width: int = 320         # px
@@ -194,8 +201,15 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                           low=0.0, high=1.0),
     'grow_v_factor': dict(description='v_min x this is the grown band\'s lower value',
                           low=0.0, high=1.0),
+    'surround_power': dict(description='surround test: a candidate\'s rank (and a blob\'s place '
+                           'in the examination order) is multiplied by (1 - f)^this, at least '
+                           '0.5, f = the in-band share of its surroundings (points at 1.5 and 2 '
+                           'radii; for a blob, a frame around its box): a ball stands apart, a '
+                           'piece of a same-coloured banner or shirt does not (0 = off)',
+                           low=0.0, high=64.0),
     'max_candidates': dict(description='mask blobs examined per frame, compact ones first '
-                           '(area x compactness^2; bounds the work)', low=1, high=64),
+                           '(area x compactness^2 x the surround factor; bounds the work)',
+                           low=1, high=64),
     'max_hough': dict(description='blobs per frame that are not clean discs and may be grown '
                       'and get a HoughCircles pass (bounds the work)', low=0, high=64),
     'frame_width': dict(description='width frames are resized to (x_angle range)', unit='px',
@@ -270,6 +284,7 @@ _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
+SURROUND_FLOOR = 0.5  # the surround test at most halves a rank (_surround_factor)
 
 
 def _hsv_band(hsv: np.ndarray, h_min: int, s_min: int, v_min: int, h_max: int, s_max: int,
@@ -335,7 +350,8 @@ class BallDetector:
                 return None
             frame, x_off, y_off = frame[y0:y1, x0:x1], x0, y0
         hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
-        mask = self._clean(_hsv_band(hsv, *params.hsv_lower, *params.hsv_upper))
+        raw = _hsv_band(hsv, *params.hsv_lower, *params.hsv_upper)
+        mask = self._clean(raw)
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
         if not contours:
             return None
@@ -350,8 +366,21 @@ class BallDetector:
             cut = x == 0 or y == 0 or x + w >= width or y + h >= height
             return w * h >= min_area and (cut or max(w, h) <= 3 * min(w, h))
 
-        order = sorted((i for i, b in enumerate(boxes) if plausible(b)),
-                       key=lambda i: -_priority(contours[i], boxes[i]))[:params.max_candidates]
+        priority = {i: _priority(contours[i], boxes[i])
+                    for i, b in enumerate(boxes) if plausible(b)}
+        order = sorted(priority, key=priority.__getitem__, reverse=True)
+        if params.surround_power > 0.0 and len(order) > 1:
+            # Blobs set apart from other ball-coloured pixels first (_box_surround). The factor
+            # is at least SURROUND_FLOOR, so a blob whose priority is below that share of the
+            # max_candidates-th one's cannot be examined whatever its surround: not measured.
+            limit = (SURROUND_FLOOR * priority[order[params.max_candidates - 1]]
+                     if len(order) > params.max_candidates else 0.0)
+            order = [i for i in order if priority[i] >= limit]
+            adjusted = {i: priority[i] * _surround_factor(_box_surround(raw, boxes[i]),
+                                                          params.surround_power)
+                        for i in order}
+            order.sort(key=adjusted.__getitem__, reverse=True)
+        order = order[:params.max_candidates]
         # The frame border is an edge cut only where the frame (not the ROI) ends.
         borders = (x_off == 0, y_off == 0, x_off + frame.shape[1] >= params.frame_width,
                    y_off + frame.shape[0] >= params.frame_height)
@@ -366,10 +395,14 @@ class BallDetector:
             if best is not None and _rank_bound(boxes[index]) <= best_rank:
                 continue
             for candidate in self._examine(hsv, mask, contours[index], boxes[index], borders):
-                if candidate.score >= params.min_score and _rank(candidate) > best_rank \
-                        and (params.min_chroma <= 0.0
-                             or _chroma(frame, mask, candidate) >= params.min_chroma):
-                    best, best_rank = candidate, _rank(candidate)
+                if candidate.score < params.min_score:
+                    continue
+                rank = _rank(candidate)
+                if rank > best_rank and params.surround_power > 0.0:
+                    rank *= _surround_factor(_surround(raw, candidate), params.surround_power)
+                if rank > best_rank and (params.min_chroma <= 0.0
+                                         or _chroma(frame, mask, candidate) >= params.min_chroma):
+                    best, best_rank = candidate, rank
         if best is None or best.score < params.min_score:
             return None
         # A ball cut by the frame edge may have its centre outside the frame: it is clipped
@@ -616,6 +649,27 @@ def _chroma(frame: np.ndarray, mask: np.ndarray, candidate: _Candidate) -> float
     return lab_chroma(cv2.mean(frame[y0:y1, x0:x1], mask=inside)[:3])
 
 
+def _surround(raw: np.ndarray, candidate: _Candidate) -> float:
+    """How much of a candidate's surroundings is ball-coloured: the fraction of 96 points on
+    the circles of 1.5 and 2 radii around it (those inside the searched region) whose pixel is
+    in the HSV band before the opening. A ball stands apart: its surroundings are of another
+    colour (floor, field, wall, hand), whereas a ball-sized piece of a banner, a poster, a
+    shirt or foliage is surrounded by more of the same colour (also where the opening or the
+    outline test cut it out of a larger region)."""
+    height, width = raw.shape
+    x, y, reach = candidate.x, candidate.y, 2.0 * candidate.radius + 0.5
+    pixels = np.floor(_SURROUND_UNITS * candidate.radius + (x + 0.5, y + 0.5)).astype(np.intp)
+    px, py = pixels[:, 0], pixels[:, 1]
+    if x - reach >= 0.0 and y - reach >= 0.0 and x + reach <= width - 1 \
+            and y + reach <= height - 1:
+        return np.count_nonzero(raw[py, px]) / len(pixels)  # all inside (the common case)
+    inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+    n = np.count_nonzero(inside)
+    if not n:
+        return 0.0
+    return float(np.count_nonzero(raw[py[inside], px[inside]])) / n
+
+
 def lab_chroma(bgr: tuple[float, ...] | np.ndarray) -> float:
     """CIELAB chroma (distance of a*b* from grey) of one BGR colour (0..255): how coloured
     it is, whatever its brightness. One 8-bit conversion (OpenCV's 8-bit Lab: a* + 128,
@@ -637,6 +691,33 @@ def _priority(contour: np.ndarray, box: tuple[int, int, int, int]) -> float:
     area = cv2.contourArea(contour) + 0.5 * len(contour)  # pixel area, outline included
     compact = min(1.0, area / (0.25 * np.pi * max(w, h) ** 2))
     return w * h * compact * compact
+
+
+def _surround_factor(share: float, power: float) -> float:
+    """What the surround test multiplies a rank (or a blob's priority) by: (1 - share)^power,
+    but never below SURROUND_FLOOR, so that a ball in front of same-coloured clutter (the yellow
+    clip's foliage) is at most halved and still beats an isolated 2 px speck."""
+    return max(SURROUND_FLOOR, (1.0 - share) ** power)
+
+
+def _box_surround(raw: np.ndarray, box: tuple[int, int, int, int]) -> float:
+    """The surround test of a blob before it is examined (cheap: two pixel counts): the share
+    of pixels in the HSV band in the frame of width (w + h) / 4 (at least 2 px) around its
+    bounding box, clipped to the searched region."""
+    x, y, w, h = box
+    height, width = raw.shape
+    margin = max(2, (w + h) // 4)
+    x0, y0 = max(x - margin, 0), max(y - margin, 0)
+    x1, y1 = min(x + w + margin, width), min(y + h + margin, height)
+    ring = (x1 - x0) * (y1 - y0) - w * h
+    if ring <= 0:
+        return 0.0
+    around = cv2.countNonZero(raw[y0:y1, x0:x1]) - cv2.countNonZero(raw[y:y + h, x:x + w])
+    return around / ring
+
+
+# Unit-circle samples of the surround test (_surround): 48 directions at 1.5 and 2 radii.
+_SURROUND_UNITS = np.concatenate([_RING * 1.5, _RING * 2.0])
 
 
 def _rank_bound(box: tuple[int, int, int, int]) -> float:

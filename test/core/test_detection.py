@@ -132,6 +132,46 @@ def test_small_far_ball_found_among_larger_ragged_clutter(detector: BallDetector
     assert_ball(detector.detect(frame), 150, 100, 6)
 
 
+def speckled_patch(frame: np.ndarray, x: int, y: int, radius: int) -> np.ndarray:
+    """A yellow disc inside a field of 2x2 px yellow specks (every 3rd pixel, from radius + 3
+    to 3 radii): a piece of printed banner or foliage. The opening removes the specks, so the
+    disc alone is a clean, round blob; only the HSV band before the opening shows that it is
+    surrounded by more of its colour."""
+    cv2.circle(frame, (x, y), radius, BALL_BGR, -1)
+    for dy in range(-3 * radius, 3 * radius + 1, 3):
+        for dx in range(-3 * radius, 3 * radius + 1, 3):
+            if radius + 3 <= np.hypot(dx, dy) <= 3 * radius \
+                    and 0 <= x + dx < WIDTH and 0 <= y + dy < HEIGHT:
+                frame[y + dy:y + dy + 2, x + dx:x + dx + 2] = BALL_BGR
+    return frame
+
+
+def test_ball_picked_over_larger_disc_surrounded_by_its_colour(detector: BallDetector) -> None:
+    """The surround test (surround_power): a ball stands apart from other ball-coloured
+    pixels, a ball-sized piece of a speckled same-coloured region does not. Without it the
+    larger disc outranks the ball (a larger circle carries more evidence)."""
+    frame = speckled_patch(background(9), 220, 110, 11)
+    frame = draw_ball(frame, 80, 130, 7)
+    assert_ball(detector.detect(frame), 80, 130, 7)
+    ungated = BallDetector(DetectorParams(surround_power=0.0)).detect(frame)
+    assert ungated is not None and abs(ungated.x - 220) < 3
+
+
+def test_ball_examined_before_more_speckled_discs_than_max_candidates() -> None:
+    """Only max_candidates blobs are examined; blobs surrounded by their colour go last, so a
+    ball with a smaller bounding box than five speckled discs is still examined and found."""
+    frame = background(10)
+    for x in (32, 96, 160, 224, 288):
+        frame = speckled_patch(frame, x, 50, 9)
+    frame = draw_ball(frame, 160, 180, 8)
+    params = DetectorParams()
+    assert params.max_candidates < 5
+    assert_ball(BallDetector(params).detect(frame), 160, 180, 8)
+    # Without the surround test only the five discs are examined: one of them is taken.
+    ungated = BallDetector(DetectorParams(surround_power=0.0)).detect(frame)
+    assert ungated is not None and ungated.y < 80
+
+
 def test_yellow_square_alone_is_not_a_ball(detector: BallDetector) -> None:
     frame = background(6)
     cv2.rectangle(frame, (110, 70), (190, 150), BALL_BGR, -1)
