@@ -280,6 +280,11 @@ _GRID = np.array([(gx, gy) for gx in np.linspace(-0.9, 0.9, 10)
                   for gy in np.linspace(-0.9, 0.9, 10) if gx * gx + gy * gy <= 0.81])
 
 
+# All samples of _evaluate in one array (disc grid, inner ring, outer ring) and which of the
+# three radii (the circle's, the inner and the outer ring's) scales each.
+_SAMPLES = np.concatenate([_GRID, _RING, _RING])
+_SAMPLE_BLOCK = np.repeat([0, 1, 2], [len(_GRID), len(_RING), len(_RING)])[:, None]
+
 _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
@@ -510,19 +515,26 @@ class BallDetector:
             if not found:
                 return []
             outline = max(found, key=len) + np.array([x0, y0], np.int32)
-        points = outline.reshape(-1, 2).astype(np.float64)
-        on_border = np.zeros(len(points), bool)
-        for cut, column, value in ((borders[0], 0, 0), (borders[1], 1, 0),
-                                   (borders[2], 0, width - 1), (borders[3], 1, height - 1)):
-            if cut:
-                on_border |= points[:, column] == value
         circles = []
-        if on_border.any():
+        # Outline points lie inside the crop: one that does not reach a cut frame border has
+        # none on it (the common case; no per-point test).
+        if (borders[0] and x0 <= 0) or (borders[1] and y0 <= 0) \
+                or (borders[2] and x0 + blob.shape[1] >= width) \
+                or (borders[3] and y0 + blob.shape[0] >= height):
+            points = outline.reshape(-1, 2).astype(np.float64)
+            on_border = np.zeros(len(points), bool)
+            for cut, column, value in ((borders[0], 0, 0), (borders[1], 1, 0),
+                                       (borders[2], 0, width - 1), (borders[3], 1, height - 1)):
+                if cut:
+                    on_border |= points[:, column] == value
+        else:
+            points, on_border = None, None
+        if on_border is not None and on_border.any():
             fitted = _fit_circle(points[~on_border])
             if fitted is not None:
                 circles.append(fitted)
         else:
-            (cx, cy), radius = cv2.minEnclosingCircle(points.astype(np.float32))
+            (cx, cy), radius = cv2.minEnclosingCircle(outline.reshape(-1, 2).astype(np.float32))
             circles.append((cx, cy, radius + 0.5))
         area = cv2.countNonZero(blob)
         candidates = [self._evaluate(blob, x0, y0, c, borders, area) for c in circles]
@@ -571,17 +583,20 @@ class BallDetector:
             return None
         height, width = blob.shape
 
-        centre = np.array([x, y])
         inner = max(radius - max(1.0, 0.2 * radius), 0.0)
         outer = radius + max(1.5, 0.25 * radius)
         n_grid, n_ring = len(_GRID), len(_RING)
-        points = np.concatenate([_GRID * radius, _RING * inner, _RING * outer]) + centre
+        points = _SAMPLES * np.array([radius, inner, outer])[_SAMPLE_BLOCK] + (x, y)
         # Nearest pixel of each sample in the crop; samples off the crop are not ball-coloured.
-        px = np.floor(points[:, 0] + (0.5 - x0)).astype(np.intp)
-        py = np.floor(points[:, 1] + (0.5 - y0)).astype(np.intp)
-        in_crop = (px >= 0) & (px < width) & (py >= 0) & (py < height)
-        values = np.zeros(len(points), bool)
-        values[in_crop] = blob[py[in_crop], px[in_crop]] > 0
+        pixels = np.floor(points + (0.5 - x0, 0.5 - y0)).astype(np.intp)
+        px, py = pixels[:, 0], pixels[:, 1]
+        if x - outer - x0 >= 0.0 and y - outer - y0 >= 0.0 \
+                and x + outer - x0 <= width - 1 and y + outer - y0 <= height - 1:
+            values = blob[py, px] > 0  # every sample in the crop (cheap)
+        else:
+            in_crop = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+            values = np.zeros(len(points), bool)
+            values[in_crop] = blob[py[in_crop], px[in_crop]] > 0
         frame_w, frame_h = self._extent
         if (x - outer >= -0.5 or not borders[0]) and (y - outer >= -0.5 or not borders[1]) \
                 and (x + outer <= frame_w - 0.5 or not borders[2]) \
