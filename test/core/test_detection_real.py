@@ -182,3 +182,23 @@ def test_calibration_rule_handles_the_red_hue_wrap() -> None:
     limits = calibrate([(frame, Circle(30, 30, 28))])
     assert limits['h_min'] > limits['h_max']  # wraps around 180
     assert limits['h_min'] >= 170 and limits['h_max'] <= 8
+
+
+def test_real_photo_ball_found_where_the_surround_test_sets_clutter_back() -> None:
+    """A RoboCup dev photo (split ``surround`` of the committed subset: picked because the
+    surround test changes its outcome, so it backs that test rather than a rate floor): a
+    blurred ball at the field's edge, and in the upper corner a dim yellowish patch of the wall,
+    a larger circle inside a larger region of the band. With surround_power 0 the patch
+    outranks the ball; with the default the patch's rank is halved and the ball is found."""
+    (photo,) = photos('surround')
+    height, width = photo['image'].shape[:2]
+    values = dict(LIMITS['andrepool_robocup_ml'], frame_width=width, frame_height=height)
+    (x0, y0, x1, y1), = photo['boxes']
+
+    def found(ball) -> bool:
+        return ball is not None and x0 - 0.5 <= ball.x <= x1 + 0.5 \
+            and y0 - 0.5 <= ball.y <= y1 + 0.5
+
+    assert found(BallDetector(DetectorParams(**values)).detect(photo['image']))
+    without = BallDetector(DetectorParams(**values, surround_power=0.0)).detect(photo['image'])
+    assert without is not None and not found(without)
