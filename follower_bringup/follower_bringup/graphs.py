@@ -57,13 +57,15 @@ def node_spec(executable: str, *, sim_time: bool, params: dict[str, Any] | None 
 
 def sim_graph(scenario: str, *, real_time_factor: float = 1.0, seed: int = -1,
               duration: float = -1.0, end_at_rest: float = 0.0, model_path: str = '',
+              wait_ready: bool = True,
               summary_file: str = '',
               video_file: str = '',
               planner_params: dict[str, Any] | None = None) -> list[NodeSpec]:
     """The full graph on the simulated world: sim_world (with the mock drivers) + processing.
 
     ``duration`` in simulated s; -1 keeps the scenario's own. ``end_at_rest`` > 0 ends the run
-    once the robot has rested that long at the stopped ball.
+    once the robot has rested that long at the stopped ball. ``wait_ready`` holds the world
+    until the planner and the controller report OK (READY_STATUSES); False starts it at once.
     """
     drivers_config = package_share('follower_drivers') / 'config'
     mock_driver_files = [drivers_config / cfg for _, _, cfg in DRIVER_NODES
@@ -71,7 +73,8 @@ def sim_graph(scenario: str, *, real_time_factor: float = 1.0, seed: int = -1,
     world_params: dict[str, Any] = {'scenario': scenario, 'real_time_factor': real_time_factor,
                                     'seed': seed, 'duration': float(duration),
                                     'end_at_rest': float(end_at_rest), 'exit_at_end': True,
-                                    'start_when_ready': ','.join(READY_STATUSES)}
+                                    'start_when_ready': ','.join(READY_STATUSES)
+                                    if wait_ready else ''}
     if summary_file:
         world_params['summary_file'] = summary_file
     if video_file:

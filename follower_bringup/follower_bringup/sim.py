@@ -35,6 +35,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument('--end-at-rest', type=float, default=0.0, metavar='SECONDS',
                         help='end the run once the ball has stopped and the robot has rested '
                              'at it for this long (default 0: the full duration)')
+    parser.add_argument('--start-at-once', action='store_true',
+                        help='start the world at once instead of holding it until the planner '
+                             'and the controller report ready on diagnostics')
     parser.add_argument('--model', default='', help='planner model file (default: shipped)')
     parser.add_argument('--output', default='',
                         help='folder for summary.json and topdown.avi '
@@ -74,6 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         specs = sim_graph(args.scenario, real_time_factor=args.real_time_factor, seed=args.seed,
                           duration=args.duration, end_at_rest=args.end_at_rest,
+                          wait_ready=not args.start_at_once,
                           model_path=args.model,
                           summary_file=str(summary_file),
                           video_file='' if args.no_video else str(output / 'topdown.avi'))

@@ -110,14 +110,23 @@ def test_unknown_or_bad_options_are_refused_with_usage_and_start_nothing(
     assert '[launcher] started' not in output, output
 
 
-def test_sim_duration_ends_the_run_after_that_much_simulated_time(ros: RosHarness) -> None:
+@pytest.mark.parametrize('at_once', [False, True])
+def test_sim_duration_ends_the_run_after_that_much_simulated_time(ros: RosHarness,
+                                                                  at_once: bool) -> None:
     output = ros.tmp_path / 'run'
     launcher = ros.start('follower_bringup', 'sim', args=(
-        '--scenario', 'env1', '--duration', '3', '--no-video', '--output', str(output)))
+        '--scenario', 'env1', '--duration', '3', '--no-video', '--output', str(output))
+        + (('--start-at-once',) if at_once else ()))
     assert launcher.wait(timeout=120.0) == 0, launcher.output()
     summary = json.loads((output / 'summary.json').read_text(encoding='utf-8'))
     simulated = summary.get('sim_time', summary.get('duration'))
     assert simulated == pytest.approx(3.0, abs=0.05), summary   # env1's own is 25 s
+    # The world held still until the planner's first step on live inputs, or did not wait.
+    if at_once:
+        assert summary['start_time'] == 0.0, summary
+    else:
+        assert summary['start_time'] >= 0.5 - 0.01, summary
+        assert 'graph ready after holding' in launcher.output()
     assert 'scenario env1: 3.0 s simulated' in launcher.output()
     assert 'every node exited cleanly' in launcher.output()
 
