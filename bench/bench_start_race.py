@@ -4,10 +4,11 @@ Runs one scenario (default env2: the ball goes behind a box two seconds in) thro
 launcher several times, each with the world held until the planner and the controller report
 OK on diagnostics (the default) and with ``--start-at-once``, while a stress load runs beside
 it: the library tests on two pytest-xdist workers at normal priority (CPU-bound work, process
-pools and short-lived processes, what delayed node start-up and DDS discovery in the test
-suite). Per run: success as the follow tests judge it (at rest at the ball, path over 1 m, no
-collision), path length, and the hold sim_world reported. Saves
-bench/results/start_race.json. Needs the built workspace (`source scripts/env.sh`).
+pools and short-lived processes; run without test/conftest.py, which lowers their priority in
+the suite). Per run: success as the follow tests judge it (at rest at the ball, path over 1 m,
+no collision), path length, and the hold sim_world reported. Saves
+bench/results/start_race.json, and the launcher output of each failed run in
+bench/results/start_race_failed/. Needs the built workspace (`source scripts/env.sh`).
 
     python bench/bench_start_race.py [--scenario env2] [--runs 8] [--no-stress]
 """
@@ -26,6 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / 'bench' / 'results'
 SIM = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'sim'
+FAILED_LOGS = RESULTS / 'start_race_failed'
 END_AT_REST = 3.0          # as test/integration/test_follow_scenarios.py
 
 
@@ -43,8 +45,14 @@ def one_run(scenario: str, hold: bool, domain: int, work: Path) -> dict:
     summary = json.loads((output / 'summary.json').read_text())
     success = (summary['collisions'] == 0 and summary['path_length'] > 1.0
                and summary['ball_reached'] and summary['end'] == 'at_rest')
-    return {'hold': hold, 'success': bool(success), 'path_length': summary['path_length'],
-            'start_time': summary.get('start_time', 0.0), 'end': summary['end']}
+    result = {'hold': hold, 'success': bool(success), 'path_length': summary['path_length'],
+              'start_time': summary.get('start_time', 0.0), 'end': summary['end']}
+    if not success:                      # what the nodes said, for the failed run
+        log = FAILED_LOGS / f'{output.name}.log'
+        log.parent.mkdir(parents=True, exist_ok=True)
+        log.write_text(run.stdout + run.stderr)
+        result['log'] = str(log.relative_to(ROOT))
+    return result
 
 
 def main() -> int:
@@ -52,6 +60,9 @@ def main() -> int:
     parser.add_argument('--scenario', default='env2')
     parser.add_argument('--runs', type=int, default=8, help='runs of each kind (alternating)')
     parser.add_argument('--no-stress', action='store_true', help='no load beside the runs')
+    parser.add_argument('--stress-priority', choices=('normal', 'suite'), default='normal',
+                        help="the stress tests at normal priority, or lowered as in the suite "
+                             "(test/conftest.py's niceness)")
     parser.add_argument('--out', type=Path, default=RESULTS / 'start_race.json')
     args = parser.parse_args()
     stress = None
@@ -63,8 +74,11 @@ def main() -> int:
             for hold in (True, False):
                 if not args.no_stress and (stress is None or stress.poll() is not None):
                     stress = subprocess.Popen(
-                        [sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
-                         '-n', '2', str(ROOT / 'test' / 'core')], cwd=ROOT, env=env,
+                        # --noconftest: not the suite's lowered priority for these tests
+                        [sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider', '-n',
+                         '2', str(ROOT / 'test' / 'core')]
+                        + (['--noconftest'] if args.stress_priority == 'normal' else []),
+                        cwd=ROOT, env=env,
                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
                 result = one_run(args.scenario, hold, 120 + index % 50, Path(work))
                 loads.append(os.getloadavg()[0])
@@ -76,7 +90,8 @@ def main() -> int:
     out = {'what': 'runs of the sim launcher under a stress load, with sim_world holding the '
                    'world until the graph is ready and with --start-at-once',
            'scenario': args.scenario,
-           'stress': None if args.no_stress else 'pytest test/core -n 2 at normal priority',
+           'stress': None if args.no_stress else
+           f'pytest test/core -n 2, {args.stress_priority} priority',
            'machine': {'cpu': platform.machine(), 'cores': os.cpu_count()},
            'load_average_1min_min_max': [min(loads), max(loads)],
            'command_line': ' '.join(['python', 'bench/bench_start_race.py'] + sys.argv[1:])}
