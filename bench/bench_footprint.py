@@ -5,7 +5,9 @@ ultrasonic, motor_driver, odometry, ball_detector, planner, pi_controller, at th
 rates) in each mode, lets it warm up, then measures from /proc over a window: CPU time of every
 process of the graph (utime + stime) per wall second, and resident (RSS) and proportional
 (PSS: shared libraries divided among the processes that map them) memory. A second board plan
-(the BeagleBone Black's rates: 5 Hz camera, 160x120 frames, 1 s planning) runs in one process.
+(the BeagleBone Black's rates: 5 Hz camera, 160x120 frames, 1 s planning) runs in one process,
+and the Pi 4 plan with the camera at 30 fps (issue 11's "the whole graph at 30 fps") in both
+modes.
 Saves bench/results/footprint.json. Needs the built workspace (`source scripts/env.sh`).
 
     python bench/bench_footprint.py [--seconds 20] [--warmup 8]
@@ -159,6 +161,10 @@ def main() -> None:
             board.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(values)
         bbb = Path(folder) / 'bbb_plan.yaml'
         bbb.write_text(yaml.safe_dump(board), encoding='utf-8')
+        fast = yaml.safe_load((BOARDS / 'rpi4.yaml').read_text(encoding='utf-8'))
+        fast['camera']['ros__parameters']['frame_rate'] = 30.0
+        rpi4_30 = Path(folder) / 'rpi4_30fps.yaml'
+        rpi4_30.write_text(yaml.safe_dump(fast), encoding='utf-8')
         common = ['--fake-devices', '--video', str(video)]
         runs = {
             'rpi4_plan_processes': measure(['--board', 'rpi4', *common], options.seconds,
@@ -166,6 +172,11 @@ def main() -> None:
             'rpi4_plan_single_process': measure(['--board', 'rpi4', '--single-process',
                                                  *common], options.seconds, options.warmup,
                                                 env),
+            'rpi4_plan_30fps_processes': measure(['--board', str(rpi4_30), *common],
+                                                 options.seconds, options.warmup, env),
+            'rpi4_plan_30fps_single_process': measure(['--board', str(rpi4_30),
+                                                       '--single-process', *common],
+                                                      options.seconds, options.warmup, env),
             'beaglebone_plan_single_process': measure(['--board', str(bbb), '--single-process',
                                                        *common], options.seconds,
                                                       options.warmup, env),
