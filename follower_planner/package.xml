@@ -12,7 +12,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <!-- optional, only for the benchmark on a Ray cluster: pip install ray -->
+  <!-- ray (requirements.txt): imported only for the benchmark on a Ray cluster -->
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

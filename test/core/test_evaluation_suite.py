@@ -136,8 +136,7 @@ def test_results_do_not_depend_on_the_number_of_workers():
 
 
 def test_ray_runs_give_the_same_results_as_local_ones():
-    ray = pytest.importorskip('ray', reason='ray is an optional dependency (pip install '
-                                            'ray==2.60.0); --ray-address needs it')
+    import ray              # requirements.txt; imported by --ray-address only
     specs = [suite.RunSpec('demonstrator', 'random:90001', 2)]
     try:
         remote = suite.run_specs(specs, ray_address='local', progress=False)
