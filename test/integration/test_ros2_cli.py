@@ -424,10 +424,18 @@ def test_hz_prints_the_real_clis_lines(graph: RosHarness) -> None:
 
 
 def test_topic_info_verbose_is_the_real_clis(graph: RosHarness) -> None:
-    # --spin-time: a new process needs a moment to discover every endpoint of the graph.
-    result = ros2(graph, 'topic', 'info', '-v', '--spin-time', '3', '/camera/image_raw')
-    assert result.returncode == 0, result
-    assert normalise(result.stdout) == normalise(reference('info_cam.txt')), result
+    # Both endpoints are in the graph (the harness sees them) before the CLI is asked. A new
+    # process needs a moment to discover them (--spin-time); on a loaded machine 3 s were once
+    # not enough for the subscriber, so a CLI run that has not seen it yet is asked again.
+    assert graph.spin_until(lambda: graph.node.count_subscribers('/camera/image_raw') >= 1
+                            and graph.node.count_publishers('/camera/image_raw') >= 1, 30.0)
+    expected = normalise(reference('info_cam.txt'))
+    for _ in range(3):
+        result = ros2(graph, 'topic', 'info', '-v', '--spin-time', '3', '/camera/image_raw')
+        assert result.returncode == 0, result
+        if 'Subscription count: 0' not in result.stdout:
+            break
+    assert normalise(result.stdout) == expected, result
 
 
 def test_node_info_is_the_real_clis(graph: RosHarness) -> None:
