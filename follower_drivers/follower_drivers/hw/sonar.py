@@ -54,6 +54,7 @@ class HcSr04:
         except Exception:
             self.trigger.release()
             raise
+        self.last_trigger: float | None = None   # time.monotonic() once the trigger went high
 
     def ping(self, temperature_c: float, echo_timeout: float) -> tuple[float, str]:
         """One measurement: (distance m or NaN, '' or the fault)."""
@@ -63,6 +64,7 @@ class HcSr04:
         if level(gpio, self.echo.get_value(self.echo_line)):
             return math.nan, 'echo stuck high (high before the ping)'
         self.trigger.set_value(self.trigger_line, gpio.line.Value.ACTIVE)
+        self.last_trigger = time.monotonic()
         _busy_wait(HCSR04_TRIGGER_PULSE)
         self.trigger.set_value(self.trigger_line, gpio.line.Value.INACTIVE)
         deadline = time.monotonic() + echo_timeout
@@ -134,9 +136,15 @@ class GpioSonarPair(SonarBackend):
                 index, at = self.schedule.next_ping(time.monotonic())
                 if self._stop.wait(max(0.0, at - time.monotonic())):
                     break
+                sensor = self.sensors[index]
+                sensor.last_trigger = None
                 fired = time.monotonic()
+                distance, fault = sensor.ping(self.temperature, self.echo_timeout)
+                # The slot counts from the trigger edge itself: the work before it in ping()
+                # varies by tens of microseconds, and two triggers must be 60 ms apart.
+                if sensor.last_trigger is not None:
+                    fired = sensor.last_trigger
                 self.schedule.fired(index, fired)
-                distance, fault = self.sensors[index].ping(self.temperature, self.echo_timeout)
                 with self._lock:
                     self._latest[index] = (distance, fired)
                     self.pings = (self.pings + [(index, fired)])[-100:]
