@@ -53,6 +53,7 @@ CONTROLLER_ROWS = frozenset({'kp_v', 'ki_v', 'kp_omega', 'ki_omega', 'max_correc
                              'max_angular_speed'})
 LEFT_JOINT, RIGHT_JOINT = 'left_wheel_joint', 'right_wheel_joint'
 ODOM_FAULT = 'implausible odometry'
+CMD_STALE = 'no cmd_vel for more than cmd_vel_timeout: desired twist zero'
 
 
 def build_controller(values: Mapping[str, Any]) -> pi.VelocityPIController:
@@ -92,7 +93,7 @@ class PiControllerNode(Node):
             Odometry, 'odom', self._on_odom, SENSOR_QOS)
         self.wheel_publisher = self.create_publisher(JointState, 'wheel/command', COMMAND_QOS)
         self.twist_publisher = self.create_publisher(Twist, 'cmd_vel_controlled', COMMAND_QOS)
-        self.status = StatusReporter(self, 'pi_controller')
+        self.status = StatusReporter(self)
         self.timer = self.create_timer(1.0 / p['control_rate'], self._on_timer)
         self.get_logger().info(
             f"pi_controller: kp_v {p['kp_v']:g}, ki_v {p['ki_v']:g}, kp_omega "
@@ -174,14 +175,13 @@ class PiControllerNode(Node):
         desired = self.desired
         if self._age(self.last_cmd_time, now) > p['cmd_vel_timeout']:
             if not self._cmd_stale:
-                self.get_logger().info('no cmd_vel for more than cmd_vel_timeout: desired '
-                                       'twist zero, integrators reset')
+                self.get_logger().info(f'{CMD_STALE}, integrators reset')
                 self._cmd_stale = True
             desired = (0.0, 0.0)
         else:
             self._cmd_stale = False
-        level, text = ((WARN, 'no cmd_vel for more than cmd_vel_timeout: desired twist zero')
-                       if self._cmd_stale else (OK, 'controlling on live cmd_vel and odom'))
+        level, text = ((WARN, CMD_STALE) if self._cmd_stale
+                       else (OK, 'controlling on live cmd_vel and odom'))
         self.status.report(level, text, seconds)
         if self._stop_cause is not None:
             self.get_logger().info(f'inputs are back, control resumes ({self._stop_cause})')

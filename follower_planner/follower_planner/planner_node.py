@@ -98,7 +98,7 @@ class PlannerNode(Node):
                                  reset=self.planner.reset)
         self._logged: tuple[str | None, str, str] = (None, '', 'track')
         self.publisher = self.create_publisher(Twist, 'cmd_vel', COMMAND_QOS)
-        self.status = StatusReporter(self, 'planner', period=values['time_step'])
+        self.status = StatusReporter(self, period=values['time_step'])
         subscribe_planner_inputs(self, self.on_range, self.on_detection, self.on_close)
         self.timer = self.create_timer(values['time_step'], self.step)
         self.watchdog = self.create_timer(WATCHDOG_PERIOD, self.check)

@@ -49,6 +49,7 @@ from follower_core.parameters import Table, from_dataclass
 
 RED_BGR = (0, 0, 255)
 GREEN_BGR = (0, 255, 0)
+SURROUND_FLOOR = 0.5  # the surround test at most halves a rank (_surround_factor)
 
 
 @dataclass(frozen=True)
@@ -203,9 +204,10 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                           low=0.0, high=1.0),
     'surround_power': dict(description='surround test: a candidate\'s rank (and a blob\'s place '
                            'in the examination order) is multiplied by (1 - f)^this, at least '
-                           '0.5, f = the in-band share of its surroundings (points at 1.5 and 2 '
-                           'radii; for a blob, a frame around its box): a ball stands apart, a '
-                           'piece of a same-coloured banner or shirt does not (0 = off)',
+                           f'{SURROUND_FLOOR:g}, f = the in-band share of its surroundings '
+                           '(points at 1.5 and 2 radii; for a blob, a frame around its box): a '
+                           'ball stands apart, a piece of a same-coloured banner or shirt does '
+                           'not (0 = off)',
                            low=0.0, high=64.0),
     'max_candidates': dict(description='mask blobs examined per frame, compact ones first '
                            '(area x compactness^2 x the surround factor; bounds the work)',
@@ -289,7 +291,6 @@ _RIM_KERNEL = cv2.getStructuringElement(cv2.MORPH_RECT, (3, 3))
 GROW_STEPS = 1  # growth steps into highlight and shadow (2 measured no better)
 MIN_GROW_SIDE = 6  # px, smaller blobs are judged as they are
 HOUGH_MAX_SIDE = 80  # px, larger blob crops are downsampled to this before HoughCircles
-SURROUND_FLOOR = 0.5  # the surround test at most halves a rank (_surround_factor)
 
 
 def _hsv_band(hsv: np.ndarray, h_min: int, s_min: int, v_min: int, h_max: int, s_max: int,

@@ -17,12 +17,13 @@ OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.E
 
 
 class StatusReporter:
-    """Publishes one named status of ``node`` on ``diagnostics`` (a relative name)."""
+    """Publishes one status of ``node`` on ``diagnostics`` (a relative name), named after the
+    node unless ``name`` is given (sim_world's start_when_ready lists node names)."""
 
-    def __init__(self, node: Node, name: str, *, hardware_id: str = '',
+    def __init__(self, node: Node, name: str = '', *, hardware_id: str = '',
                  period: float = 1.0) -> None:
         self.node = node
-        self.name = name
+        self.name = name or node.get_name()
         self.hardware_id = hardware_id
         self.period = float(period)
         self.publisher = node.create_publisher(DiagnosticArray, 'diagnostics', COMMAND_QOS)
