@@ -40,6 +40,8 @@ Output: ``bench/results/detector_real_<split>.json``, ``.md`` beside it (the pri
 tables) and contact sheets ``bench/results/detector_real_<misses|false>_<split>_<source>.png``.
 
 Usage: python bench/bench_detector_real.py [--stills DIR] [--split all|dev|held] [--repeats N]
+       python bench/bench_detector_real.py --write-test-limits   (only the calibrated limits, into
+       test/data/real_stills/hsv_limits.json: the limits the real-photo tests use)
 """
 from __future__ import annotations
 
@@ -76,6 +78,7 @@ def _find_shared() -> Path:
 
 STILLS = _find_shared() / 'real_stills'
 RESULTS = ROOT / 'bench' / 'results'
+TEST_LIMITS = ROOT / 'test' / 'data' / 'real_stills' / 'hsv_limits.json'
 FRAME_W, FRAME_H = 320, 240
 CALIBRATION_FRACTION = 0.3
 
@@ -311,6 +314,18 @@ def markdown(report: dict) -> str:
     return '\n'.join(lines)
 
 
+def write_test_limits(limits: dict[str, dict[str, int]]) -> None:
+    """Save the calibrated limits for test/core/test_detection_real.py (the photos it uses are a
+    committed subset; their limits must be the ones calibrated on the whole calibration split)."""
+    TEST_LIMITS.write_text(json.dumps({
+        'note': 'HSV limits and min_chroma per source, written by python '
+                'bench/bench_detector_real.py --write-test-limits: the calibration rule of '
+                'follower_core.color_calibration (tolerance 0, hue margin 0) on the labelled '
+                'balls of the first 30 % of each source of the 392-photo development set',
+        'limits': limits}, indent=1) + '\n')
+    print(f'saved {TEST_LIMITS}')
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--stills', type=Path, default=STILLS)
@@ -322,6 +337,9 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument('--no-sheets', dest='sheets', action='store_false')
     parser.add_argument('--output', type=Path,
                         help='JSON to write (default bench/results/detector_real_<split>.json)')
+    parser.add_argument('--write-test-limits', action='store_true',
+                        help=f'write the calibrated limits to {TEST_LIMITS.relative_to(ROOT)} '
+                             'and stop (no measurement)')
     args = parser.parse_args(argv)
     if args.output is None:
         args.output = RESULTS / f'detector_real_{args.split}.json'
@@ -332,6 +350,9 @@ def main(argv: list[str] | None = None) -> dict:
     for source in sources:
         limits[source] = calibrate_source([p for p in photos if p.source == source
                                            and p.split == 'calibration'])
+    if args.write_test_limits:
+        write_test_limits(limits)
+        return {'hsv_limits': limits}
     measured = [p for p in photos if p.split != 'calibration'
                 and (args.split == 'all' or p.split == args.split)]
     report = {'machine': f'{platform.machine()}, Python {platform.python_version()}, '
