@@ -31,7 +31,7 @@ import cv2
 import numpy as np
 import yaml
 
-from follower_ros.runner import DEFAULT_EXECUTOR, EXECUTOR_ENV
+from follower_ros.runner import DEFAULT_EXECUTOR, EXECUTOR_ENV, PYTHON_EXECUTOR
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / 'bench' / 'results'
@@ -227,10 +227,10 @@ def main() -> None:
             # The same on rclpy's Python executor (FOLLOWER_EXECUTOR=single), for comparison.
             'rpi4_plan_30fps_single_process_python_executor': measure(
                 ['--board', str(rpi4_30), '--single-process', *common], options.seconds,
-                options.warmup, dict(env, **{EXECUTOR_ENV: 'single'})),
+                options.warmup, dict(env, **{EXECUTOR_ENV: PYTHON_EXECUTOR})),
             'rpi4_plan_30fps_processes_python_executor': measure(
                 ['--board', str(rpi4_30), *common], options.seconds, options.warmup,
-                dict(env, **{EXECUTOR_ENV: 'single'})),
+                dict(env, **{EXECUTOR_ENV: PYTHON_EXECUTOR})),
             'beaglebone_plan_single_process': measure(['--board', str(bbb), '--single-process',
                                                        *common], options.seconds,
                                                       options.warmup, env),

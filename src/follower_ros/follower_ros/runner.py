@@ -54,18 +54,20 @@ SPIN_PERIOD = 0.2   # s of wall time between checks for a stop request
 # itself), above the final commands' 1 s waits (follower_ros.shutdown.publish_final).
 TEARDOWN_LIMIT = 8.0
 EXECUTOR_ENV = 'FOLLOWER_EXECUTOR'
-EXECUTORS = ('events', 'single')
-DEFAULT_EXECUTOR = 'events'
+EVENTS_EXECUTOR = 'events'     # rclpy.experimental.EventsExecutor (C++ event queue)
+PYTHON_EXECUTOR = 'single'     # rclpy's SingleThreadedExecutor (the Python wait-set loop)
+EXECUTORS = (EVENTS_EXECUTOR, PYTHON_EXECUTOR)
+DEFAULT_EXECUTOR = EVENTS_EXECUTOR
 
 
 def make_executor(name: str | None = None) -> Executor:
     """The executor ``name`` (default: ``$FOLLOWER_EXECUTOR``, else DEFAULT_EXECUTOR);
     StartupError for an unknown name."""
     name = os.environ.get(EXECUTOR_ENV, DEFAULT_EXECUTOR) if name is None else name
-    if name == 'events':
+    if name == EVENTS_EXECUTOR:
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
-    if name == 'single':
+    if name == PYTHON_EXECUTOR:
         return SingleThreadedExecutor()
     raise StartupError(f'{EXECUTOR_ENV}={name!r} names no executor: use one of '
                        f'{", ".join(EXECUTORS)}')
