@@ -7,8 +7,10 @@ re-scores those candidates from cheap features clears the floors the hand-made g
 (RoboCup photos without a ball, tennis rank losses), *without changing the library*: the
 candidates are collected by a subclass defined here (``Collector``: the loop of
 ``BallDetector.detect`` without its exact pruning, so that every examined blob's circles are
-seen), each candidate gets features the detector has at hand or can get in microseconds, and a
-candidate is labelled positive when its centre lies in a labelled box of its photo.
+seen), each candidate gets features the detector has at hand or gets from a few masked means
+(all sets together ~0.13-0.17 ms per candidate in Python, saved as
+``feature_us_per_candidate_median``), and a candidate is labelled positive when its centre
+lies in a labelled box of its photo (centres clipped onto the frame, as ``detect`` does).
 
 Features (per candidate; none depends on ``min_chroma``, so a caller that gives HSV limits only
 gets the same verifier). ``cheap`` (18): score, fill, outline, visible fraction, log radius,
@@ -52,7 +54,7 @@ candidate lies in a box), ``no_loss_and_fewer_negatives`` (the variants that los
 in either protocol and leave fewer photos without a ball with an output in both), the fewest
 negatives each protocol reached and at what cost, and the feature time per candidate.
 
-Usage: python bench/bench_detector_verifier.py [--model logreg|mlp]
+Usage: python bench/bench_detector_verifier.py [--stills DIR] [--output JSON]  (6 min, one core)
 Saves bench/results/detector_verifier.json.
 """
 from __future__ import annotations
