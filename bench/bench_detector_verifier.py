@@ -104,34 +104,14 @@ class Collector(BallDetector):
         params = self.params
         self._outline_fit = False
         frame = det._to_frame_size(frame_bgr, params)
-        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
-        raw = det._hsv_band(hsv, *params.hsv_lower, *params.hsv_upper)
-        mask = self._clean(raw)
-        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        if not contours:
+        blobs = self._blobs(frame)
+        if blobs is None:
             return [], None
-        min_area = max(2.0, 0.5 * np.pi * params.min_radius ** 2)
-        boxes = [cv2.boundingRect(c) for c in contours]
+        hsv, raw, mask, contours, boxes, order = blobs
         height, width = frame.shape[:2]
-
-        def plausible(box: tuple[int, int, int, int]) -> bool:
-            x, y, w, h = box
-            cut = x == 0 or y == 0 or x + w >= width or y + h >= height
-            return w * h >= min_area and (cut or max(w, h) <= 3 * min(w, h))
-
-        priority = {i: det._priority(contours[i], boxes[i])
-                    for i, b in enumerate(boxes) if plausible(b)}
-        order = sorted(priority, key=priority.__getitem__, reverse=True)
-        box_sur = {}
-        if params.surround_power > 0.0 and len(order) > 1:
-            limit = (det.SURROUND_FLOOR * priority[order[params.max_candidates - 1]]
-                     if len(order) > params.max_candidates else 0.0)
-            order = [i for i in order if priority[i] >= limit]
-            box_sur = {i: det._box_surround(raw, boxes[i]) for i in order}
-            adjusted = {i: priority[i] * det._surround_factor(box_sur[i], params.surround_power)
-                        for i in order}
-            order.sort(key=adjusted.__getitem__, reverse=True)
-        order = order[:params.max_candidates]
+        # The blob's own surround share (a feature), as _blobs measured it for the order.
+        box_sur = ({i: det._box_surround(raw, boxes[i]) for i in order}
+                   if params.surround_power > 0.0 and len(order) > 1 else {})
         borders = (True, True, True, True)
         self._hough_budget = params.max_hough
         self._extent = (width, height)

@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -391,38 +391,10 @@ class BallDetector:
             if x1 - x0 < 4 or y1 - y0 < 4:
                 return None
             frame, x_off, y_off = frame[y0:y1, x0:x1], x0, y0
-        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
-        raw = _hsv_band(hsv, *params.hsv_lower, *params.hsv_upper)
-        mask = self._clean(raw)
-        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        if not contours:
+        blobs = self._blobs(frame)
+        if blobs is None:
             return None
-        # Bounded work: only the largest max_candidates blobs are examined, whatever the mask.
-        min_area = max(2.0, 0.5 * np.pi * params.min_radius ** 2)
-        boxes = [cv2.boundingRect(c) for c in contours]
-        height, width = frame.shape[:2]
-
-        def plausible(box: tuple[int, int, int, int]) -> bool:
-            # Cheap shape gate: big enough, and not a thin streak unless cut by the frame edge.
-            x, y, w, h = box
-            cut = x == 0 or y == 0 or x + w >= width or y + h >= height
-            return w * h >= min_area and (cut or max(w, h) <= 3 * min(w, h))
-
-        priority = {i: _priority(contours[i], boxes[i])
-                    for i, b in enumerate(boxes) if plausible(b)}
-        order = sorted(priority, key=priority.__getitem__, reverse=True)
-        if params.surround_power > 0.0 and len(order) > 1:
-            # Blobs set apart from other ball-coloured pixels first (_box_surround). The factor
-            # is at least SURROUND_FLOOR, so a blob whose priority is below that share of the
-            # max_candidates-th one's cannot be examined whatever its surround: not measured.
-            limit = (SURROUND_FLOOR * priority[order[params.max_candidates - 1]]
-                     if len(order) > params.max_candidates else 0.0)
-            order = [i for i in order if priority[i] >= limit]
-            adjusted = {i: priority[i] * _surround_factor(_box_surround(raw, boxes[i]),
-                                                          params.surround_power)
-                        for i in order}
-            order.sort(key=adjusted.__getitem__, reverse=True)
-        order = order[:params.max_candidates]
+        hsv, raw, mask, contours, boxes, order = blobs
         # The frame border is an edge cut only where the frame (not the ROI) ends.
         borders = (x_off == 0, y_off == 0, x_off + frame.shape[1] >= params.frame_width,
                    y_off + frame.shape[0] >= params.frame_height)
@@ -455,6 +427,45 @@ class BallDetector:
         y = float(np.clip(best.y + y_off, 0.0, params.frame_height - 1))
         return Ball(x=x, y=y, radius=best.radius, close=bool(best.radius > params.close_radius_px),
                     score=float(best.score))
+
+    def _blobs(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, Sequence,
+                                                 list, list[int]] | None:
+        """A frame's HSV image, raw band, cleaned mask, blob contours and boxes, and the indices
+        of the blobs to examine, best first; None when the mask has no blob."""
+        params = self.params
+        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+        raw = _hsv_band(hsv, *params.hsv_lower, *params.hsv_upper)
+        mask = self._clean(raw)
+        contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+        if not contours:
+            return None
+        # Bounded work: only the largest max_candidates blobs are examined, whatever the mask.
+        min_area = max(2.0, 0.5 * np.pi * params.min_radius ** 2)
+        boxes = [cv2.boundingRect(c) for c in contours]
+        height, width = frame.shape[:2]
+
+        def plausible(box: tuple[int, int, int, int]) -> bool:
+            # Cheap shape gate: big enough, and not a thin streak unless cut by the frame edge.
+            x, y, w, h = box
+            cut = x == 0 or y == 0 or x + w >= width or y + h >= height
+            return w * h >= min_area and (cut or max(w, h) <= 3 * min(w, h))
+
+        priority = {i: _priority(contours[i], boxes[i])
+                    for i, b in enumerate(boxes) if plausible(b)}
+        order = sorted(priority, key=priority.__getitem__, reverse=True)
+        if params.surround_power > 0.0 and len(order) > 1:
+            # Blobs set apart from other ball-coloured pixels first (_box_surround). The factor
+            # is at least SURROUND_FLOOR, so a blob whose priority is below that share of the
+            # max_candidates-th one's cannot be examined whatever its surround: not measured.
+            limit = (SURROUND_FLOOR * priority[order[params.max_candidates - 1]]
+                     if len(order) > params.max_candidates else 0.0)
+            order = [i for i in order if priority[i] >= limit]
+            adjusted = {i: priority[i] * _surround_factor(_box_surround(raw, boxes[i]),
+                                                          params.surround_power)
+                        for i in order}
+            order.sort(key=adjusted.__getitem__, reverse=True)
+        order = order[:params.max_candidates]
+        return hsv, raw, mask, contours, boxes, order
 
     def _clean(self, mask: np.ndarray) -> np.ndarray:
         """Fig. 2's "shrink and grow" (open, close) and median filter."""
