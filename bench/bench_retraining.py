@@ -8,12 +8,16 @@ paths), then checks what the shipped
 model promises: the final losses against section 5.4's thresholds, the closed-loop test of
 test/core/test_closed_loop.py (follows, rests at the ball, touches nothing) on the five
 must-pass scenarios for the world seeds None, 1, 2 and 3, and whether the retrained files equal
-the shipped ones (same seed, same machine: same data, same weights). Prints and saves
-bench/results/retraining.json. About 16 minutes on 2 idle cores (generation ~15).
+the shipped ones (same seed, same code, same machine: same data, same weights; the dataset's
+rows come from the simulator and the detector, so a change to either since the shipped model
+was trained gives other files). ``--reference DIR`` compares with an earlier run's
+``--out-dir`` instead. Prints and saves bench/results/retraining.json. About 10-16 minutes on
+2 cores (generation most of it).
 
     source scripts/env.sh
     python bench/bench_retraining.py [--out-dir /tmp/retrain] [--install]
         [--perturbations person --perturbed-fraction 0.33] [--seed N] [--json FILE]
+        [--reference DIR]
 
 ``--perturbations``/``--perturbed-fraction``/``--seed`` train another recipe (a candidate);
 ``recipe_matches_shipped`` in the JSON says whether the file comparisons mean "same seed, same
@@ -100,6 +104,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--install', action='store_true',
                         help='copy the results over the shipped model and dataset')
     parser.add_argument('--json', type=Path, default=RESULTS / 'retraining.json')
+    parser.add_argument('--reference', type=Path, default=None,
+                        help="compare the files with an earlier run's --out-dir instead of "
+                             'the shipped ones (does the same code give the same files?)')
     parser.add_argument('--seed', type=int, default=None,
                         help="default: the shipped model's recorded seed")
     parser.add_argument('--perturbations', default=None,
@@ -138,7 +145,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f'bench_retraining: train_planner failed with status {status}')
         return 1
     model = PlannerModel.load(model_path)
-    shipped = PlannerModel.load(SHIPPED_MODEL)
+    reference_model, reference_data = SHIPPED_MODEL, SHIPPED_DATA
+    if args.reference is not None:
+        reference_model = args.reference.resolve() / relative_model
+        reference_data = args.reference.resolve() / relative_data
+    shipped = PlannerModel.load(reference_model)
     losses = model.training['final_losses']
 
     closed_loop = []
@@ -151,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
                                 'min_clearance': round(result['min_clearance'], 3),
                                 'collisions': result['collisions']})
     passed = sum(row['follows_and_rests'] for row in closed_loop)
-    same_data = SHIPPED_DATA.is_file() and data_path.read_bytes() == SHIPPED_DATA.read_bytes()
+    same_data = reference_data.is_file() and data_path.read_bytes() == reference_data.read_bytes()
     summary = {
         'command': 'train_planner ' + ' '.join(command),
         'machine': f'{platform.machine()}, {os.cpu_count()} cores, '
@@ -162,6 +173,8 @@ def main(argv: list[str] | None = None) -> int:
         'shipped_recipe': shipped_recipe(),
         # the file comparisons below say something only when the recipes are the same
         'recipe_matches_shipped': recipe_words(recipe) == shipped_words,
+        # what the "_to_shipped" figures compare with: the shipped files or --reference's
+        'reference': 'shipped' if args.reference is None else str(args.reference),
         'final_val_losses': {name: losses[name]['val'] for name in ('v', 'omega')},
         'paper_thresholds': PAPER,
         'below_paper': {name: losses[name]['val'] < PAPER[name] for name in PAPER},
