@@ -14,6 +14,8 @@ import dataclasses
 import datetime
 import math
 import platform
+import subprocess
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -245,10 +247,27 @@ def _state(net: nn.Module) -> dict[str, torch.Tensor]:
     return {key: value.detach().clone() for key, value in net.state_dict().items()}
 
 
+def source_revision() -> str:
+    """The git commit of the follower_core source that runs (``+dirty`` with uncommitted
+    changes), or ``unknown`` outside a git checkout: the version number alone does not say
+    which code generated a model's data (docs/learning.md, "Reproducing the shipped model")."""
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(['git', '-C', str(here), 'rev-parse', 'HEAD'], check=True,
+                              capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(['git', '-C', str(here), 'status', '--porcelain',
+                                '--untracked-files=no'], check=True, capture_output=True,
+                               text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return 'unknown'
+    return head + ('+dirty' if dirty else '')
+
+
 def software_versions() -> dict[str, str]:
-    """Versions recorded in a model file's training block."""
+    """Versions recorded in a model file's training block, with the source's git revision."""
     return {'python': platform.python_version(), 'numpy': np.__version__,
-            'torch': torch.__version__, 'follower_core': core_version}
+            'torch': torch.__version__, 'follower_core': core_version,
+            'follower_source': source_revision()}
 
 
 def _export_network(net: nn.Sequential, loss: str, unit: str, clip_min: float,

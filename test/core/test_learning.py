@@ -1,8 +1,12 @@
 """Training of the Table 1/2 networks on demonstrator labels (sections 3.3, 5.4)."""
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 from torch import nn
 
+import follower_core
 from follower_core.demonstrator import demonstrate_batch
 from follower_core.learning import (TorchPlanner, build_omega_network, build_v_network,
                                     fit_scaler, train_planner)
@@ -102,3 +106,20 @@ def test_bad_training_data_is_refused():
     X[4, 2] = np.nan
     with pytest.raises(ValueError, match='non-finite'):
         train_planner(X, y[:, 0], y[:, 1], progress=False)
+
+
+def test_the_training_record_names_the_source_commit(small_run):
+    """A model file says which code trained it (the dataset's rows come from the simulator and
+    the detector, so the version number alone does not reproduce it): in this checkout, the
+    commit git reports for the source, marked +dirty when tracked files have changes."""
+    _, _, (model, _) = small_run
+    recorded = model.training['software']['follower_source']
+    source = Path(follower_core.__file__).resolve().parent
+    try:
+        head = subprocess.run(['git', '-C', str(source), 'rev-parse', 'HEAD'], check=True,
+                              capture_output=True, text=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        assert recorded == 'unknown'
+        return
+    assert recorded.split('+')[0] == head
+    assert recorded in (head, head + '+dirty')
