@@ -36,6 +36,9 @@ runs the floors (median <= 1.2x bare, p90 <= bare p90, max < 10 ms) held per sou
 
 Usage: python bench/bench_detector_fallback.py [--repeats 4] [--timing-runs 1] [--no-clips]
        [--only VARIANT ...] [--time VARIANT ...]
+       python bench/bench_detector_fallback.py --sim-tests base VARIANT ...   (adds the failures
+       of the simulator tests, test/core/test_detection*.py, test_tracking.py and
+       test_closed_loop.py, run with each variant in place of the library's detector)
 Saves bench/results/detector_fallback.json.
 """
 from __future__ import annotations
@@ -295,6 +298,43 @@ def changes(base: dict, variant: dict) -> list[str]:
     return out
 
 
+SIM_TESTS = ['test/core/test_detection.py', 'test/core/test_detection_real.py',
+             'test/core/test_tracking.py', 'test/core/test_closed_loop.py']
+
+
+def sim_tests(names: list[str]) -> None:
+    """The simulator and committed-photo tests with each variant in place of the library's
+    detector (``bench/fallback_plugin.py``; ``base``: the library's own), the failed test ids
+    added to the JSON of the last full run (its other figures untouched)."""
+    import os
+    import subprocess
+    import xml.etree.ElementTree as ElementTree
+    path = ROOT / 'bench' / 'results' / 'detector_fallback.json'
+    report = json.loads(path.read_text())
+    for name in names:
+        xml = Path(tempfile.mkdtemp(prefix='fallback_sim_')) / 'junit.xml'
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+            [str(ROOT / 'bench'), os.environ.get('PYTHONPATH', '')]))
+        command = [sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider',
+                   f'--junitxml={xml}', *SIM_TESTS]
+        if name != 'base':
+            env['FALLBACK_VARIANT'] = name
+            command[3:3] = ['-p', 'fallback_plugin']
+        subprocess.run(command, cwd=ROOT, env=env, stdout=subprocess.DEVNULL, check=False)
+        cases = ElementTree.parse(xml).getroot().iter('testcase')
+        failed, total = [], 0
+        for case in cases:
+            total += 1
+            if case.find('failure') is not None or case.find('error') is not None:
+                failed.append(f"{case.get('classname')}::{case.get('name')}")
+        report['variants'][name]['simulator_tests'] = {'tests': SIM_TESTS, 'run': total,
+                                                       'failed': failed}
+        print(f'{name:24s} simulator tests: {total - len(failed)}/{total} passed '
+              f'{failed}', flush=True)
+    path.write_text(json.dumps(report, indent=1) + '\n')
+    print(f'saved {path}')
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--repeats', type=int, default=4)
@@ -305,7 +345,13 @@ def main() -> None:
     parser.add_argument('--time', nargs='*', default=None,
                         help='variants to time (default: base and the variants with no new '
                         'output on a photo without a ball)')
+    parser.add_argument('--sim-tests', nargs='+', metavar='VARIANT',
+                        help='only run the simulator tests with these variants and add the '
+                        'failures to the saved JSON')
     args = parser.parse_args()
+    if args.sim_tests:
+        sim_tests(args.sim_tests)
+        return
     cv2.setNumThreads(1)
     photos = load_without_held(real.STILLS)
     assert not any(p.split == 'held' for p in photos)
