@@ -389,7 +389,7 @@ def main() -> None:
                         '(bench/results/detector_dropped_contrast.json)')
     args = parser.parse_args()
     cv2.setNumThreads(1)
-    photos = [p for p in real.load_stills(real.STILLS) if p.split in ('calibration', 'dev')]
+    photos = real.load_stills(real.STILLS, splits=('calibration', 'dev'))  # held never read
     if args.contrast:
         figures = contrast_figures(photos)
         for source, groups in figures.items():

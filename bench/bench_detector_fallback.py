@@ -26,7 +26,7 @@ subclass of the library's ``BallDetector`` defined here (the library untouched):
 
 The fallback reuses the strict search's HSV image. Measured on the **calibration and dev**
 splits of the three sources of ``../shared/reference/real_stills`` only (the held photos are
-not even read: a filtered copy of ``images.csv`` is loaded), with the protocol of
+not even read: ``load_stills(..., splits=...)`` skips them), with the protocol of
 ``bench_detector_real.py`` (limits from the calibration split): hits, outputs on photos
 without a ball, and the time per letterboxed 320x240 frame on one OpenCV thread next to the
 bare Fig. 2 pipeline (dev, interleaved, fastest of ``--repeats``); and the four clips of
@@ -44,7 +44,6 @@ Saves bench/results/detector_fallback.json.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 import platform
@@ -79,25 +78,22 @@ class _Wide(BallDetector):
     min_fallback_score = 0.0
     _raw: np.ndarray | None = None
 
+    _given_hsv: np.ndarray | None = None
+
     def search(self, frame: np.ndarray, hsv: np.ndarray | None):  # type: ignore[no-untyped-def]
+        """The fallback search of a frame, reusing the strict search's HSV image if given."""
         self._given_hsv = hsv
-        return self.detect(frame)
+        try:
+            return self.detect(frame)
+        finally:
+            self._given_hsv = None
+
+    def _to_hsv(self, frame):  # type: ignore[no-untyped-def]
+        return super()._to_hsv(frame) if self._given_hsv is None else self._given_hsv
 
     def _blobs(self, frame):  # type: ignore[no-untyped-def]
-        hsv = getattr(self, '_given_hsv', None)
-        if hsv is None:
-            found = super()._blobs(frame)
-            self._raw = None if found is None else found[1]
-            return found
-        # As BallDetector._blobs, with the strict search's HSV image (one conversion).
-        saved = det.cv2.cvtColor
-        det.cv2.cvtColor = (  # type: ignore[assignment]
-            lambda src, code, *a: hsv if code == cv2.COLOR_BGR2HSV else saved(src, code, *a))
-        try:
-            found = super()._blobs(frame)
-        finally:
-            det.cv2.cvtColor = saved  # type: ignore[assignment]
-        self._raw = None if found is None else found[1]
+        found = super()._blobs(frame)
+        self._raw = None if found is None else found[1]   # for the surround gate
         return found
 
     def _examine(self, hsv, mask, contour, box, borders):  # type: ignore[no-untyped-def]
@@ -202,40 +198,6 @@ for _score in (0.5, 0.6):
     _name = f'grow_score{_score:g}_r4_photos_only'
     VARIANTS[_name] = make_variant(_name, 'grow', False, 1.0, 4.0, clean=False,
                                    min_score=_score, in_tracker=False)
-
-
-def load_without_held(folder: Path) -> list[real.Photo]:
-    """The calibration and dev photos only: a copy of images.csv with the split written in
-    (the rule of bench_detector_real.load_stills) and the held rows left out, so that the
-    held images are never read."""
-    with open(folder / 'images.csv', newline='') as handle:
-        rows = list(csv.DictReader(handle))
-    by_source: dict[str, list[dict]] = {}
-    for row in rows:
-        by_source.setdefault(row['source'], []).append(row)
-    kept = []
-    for source_rows in by_source.values():
-        n_cal = int(np.ceil(real.CALIBRATION_FRACTION * len(source_rows)))
-        for index, row in enumerate(source_rows):
-            split = 'calibration' if index < n_cal else \
-                ('dev' if (index - n_cal) % 2 == 0 else 'held')
-            if split != 'held':
-                kept.append({**row, 'split': split})
-    tmp = Path(tempfile.mkdtemp(prefix='fallback_stills_'))
-    with open(tmp / 'images.csv', 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(kept[0]))
-        writer.writeheader()
-        writer.writerows(kept)
-    names = {(r['source'], r['file']) for r in kept}
-    with open(folder / 'labels.csv', newline='') as handle:
-        labels = [r for r in csv.DictReader(handle) if (r['source'], r['file']) in names]
-    with open(tmp / 'labels.csv', 'w', newline='') as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(labels[0]))
-        writer.writeheader()
-        writer.writerows(labels)
-    for source in by_source:
-        (tmp / source).symlink_to(folder / source)
-    return real.load_stills(tmp)
 
 
 def photo_figures(photos: list[real.Photo], limits: dict, detector_class: type) -> dict:
@@ -353,8 +315,7 @@ def main() -> None:
         sim_tests(args.sim_tests)
         return
     cv2.setNumThreads(1)
-    photos = load_without_held(real.STILLS)
-    assert not any(p.split == 'held' for p in photos)
+    photos = real.load_stills(real.STILLS, splits=('calibration', 'dev'))  # held never read
     limits = {s: real.calibrate_source([p for p in photos if p.source == s
                                         and p.split == 'calibration'])
               for s in sorted({p.source for p in photos})}

@@ -51,7 +51,7 @@ import json
 import platform
 import sys
 import time
-from collections import defaultdict
+from collections import Counter, defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -100,27 +100,39 @@ def fit_size(width: int, height: int) -> tuple[float, tuple[int, int]]:
     return scale, (max(round(width * scale), 16), max(round(height * scale), 16))
 
 
-def load_stills(folder: Path) -> list[Photo]:
-    """All photos of a real_stills-layout folder, fitted inside 320x240, with split labels."""
-    photos: dict[tuple[str, str], Photo] = {}
-    order: dict[str, list[Photo]] = defaultdict(list)
+def load_stills(folder: Path, splits: tuple[str, ...] | None = None) -> list[Photo]:
+    """The photos of a real_stills-layout folder, fitted inside 320x240, with split labels;
+    with ``splits``, only the photos of those splits are read (the others never are)."""
     with open(folder / 'images.csv', newline='') as handle:
-        for row in csv.DictReader(handle):
-            photo = Photo(row['source'], row['file'], row['hard_cases'].split(';'),
-                          split=row.get('split', ''))
-            image = cv2.imread(str(folder / row['source'] / row['file']), cv2.IMREAD_COLOR)
-            if image is None:
-                raise SystemExit(f'cannot read {folder / row["source"] / row["file"]}')
-            scale, size = fit_size(image.shape[1], image.shape[0])
-            photo.image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
-            photo.scale = scale  # type: ignore[attr-defined]
-            photos[(row['source'], row['file'])] = photo
-            order[row['source']].append(photo)
+        rows = list(csv.DictReader(handle))
+    known = {(r['source'], r['file']) for r in rows}
+    per_source = Counter(r['source'] for r in rows)
+    seen: Counter[str] = Counter()
+    photos: dict[tuple[str, str], Photo] = {}
+    for row in rows:
+        index = seen[row['source']]   # the row's place in its source
+        seen[row['source']] += 1
+        n_cal = int(np.ceil(CALIBRATION_FRACTION * per_source[row['source']]))
+        # The folder may say (test/data/real_stills: calibration / test); else the rule.
+        split = row.get('split') or ('calibration' if index < n_cal else
+                                     'dev' if (index - n_cal) % 2 == 0 else 'held')
+        if splits is not None and split not in splits:
+            continue
+        photo = Photo(row['source'], row['file'], row['hard_cases'].split(';'), split=split)
+        image = cv2.imread(str(folder / row['source'] / row['file']), cv2.IMREAD_COLOR)
+        if image is None:
+            raise SystemExit(f'cannot read {folder / row["source"] / row["file"]}')
+        scale, size = fit_size(image.shape[1], image.shape[0])
+        photo.image = cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+        photo.scale = scale  # type: ignore[attr-defined]
+        photos[(row['source'], row['file'])] = photo
     with open(folder / 'labels.csv', newline='') as handle:
         for row in csv.DictReader(handle):
-            if not row['x_min']:
-                continue
-            photo = photos[(row['source'], row['file'])]
+            if (row['source'], row['file']) not in known:
+                raise SystemExit(f'labels.csv names {row["file"]}, which images.csv does not')
+            photo = photos.get((row['source'], row['file']))
+            if photo is None or not row['x_min']:
+                continue  # a photo of a split not read, or one without a ball
             s = photo.scale  # type: ignore[attr-defined]
             # Inclusive pixel boxes -> continuous coordinates of the fitted frame, in OpenCV's
             # convention (the detector's): pixel i's centre is at i, so its area spans
@@ -128,15 +140,6 @@ def load_stills(folder: Path) -> list[Photo]:
             photo.boxes.append((int(row['x_min']) * s - 0.5, int(row['y_min']) * s - 0.5,
                                 (int(row['x_max']) + 1) * s - 0.5,
                                 (int(row['y_max']) + 1) * s - 0.5))
-    for source_photos in order.values():
-        n_cal = int(np.ceil(CALIBRATION_FRACTION * len(source_photos)))
-        for index, photo in enumerate(source_photos):
-            if photo.split:
-                continue  # the folder says (test/data/real_stills: calibration / test)
-            if index < n_cal:
-                photo.split = 'calibration'
-            else:
-                photo.split = 'dev' if (index - n_cal) % 2 == 0 else 'held'
     return list(photos.values())
 
 

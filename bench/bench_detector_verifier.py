@@ -535,7 +535,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument('--output', type=Path, default=RESULTS / 'detector_verifier.json')
     args = parser.parse_args(argv)
     cv2.setNumThreads(1)
-    photos = [p for p in real.load_stills(args.stills) if p.split in ('calibration', 'dev')]
+    photos = real.load_stills(args.stills, splits=('calibration', 'dev'))  # held never read
     sources = sorted({p.source for p in photos})
     limits = {s: real.calibrate_source([p for p in photos if p.source == s
                                         and p.split == 'calibration']) for s in sources}

@@ -433,7 +433,7 @@ class BallDetector:
         """A frame's HSV image, raw band, cleaned mask, blob contours and boxes, and the indices
         of the blobs to examine, best first; None when the mask has no blob."""
         params = self.params
-        hsv = cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
+        hsv = self._to_hsv(frame)
         raw = _hsv_band(hsv, *params.hsv_lower, *params.hsv_upper)
         mask = self._clean(raw)
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
@@ -466,6 +466,10 @@ class BallDetector:
             order.sort(key=adjusted.__getitem__, reverse=True)
         order = order[:params.max_candidates]
         return hsv, raw, mask, contours, boxes, order
+
+    def _to_hsv(self, frame: np.ndarray) -> np.ndarray:
+        """The frame in HSV (a method: a second search of the same frame may reuse it)."""
+        return cv2.cvtColor(frame, cv2.COLOR_BGR2HSV)
 
     def _clean(self, mask: np.ndarray) -> np.ndarray:
         """Fig. 2's "shrink and grow" (open, close) and median filter."""
