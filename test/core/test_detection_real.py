@@ -213,7 +213,9 @@ def test_real_photo_ball_found_when_only_part_of_it_is_in_the_strict_band() -> N
     band (S >= 164; the lit side is at S 110-140), the rest is in the wider band blobs grow
     into. The ordinary growth reaches its limit (the blob's enclosing circle + 10 %) and the
     blob yields no circle; the wide growth (2.6 enclosing radii) closes into a clean disc,
-    which is the ball: centre and size right. Without the wide growth: no ball."""
+    which is the ball: centre and size right. (With ``_grow_wide`` stubbed out to give nothing,
+    this photo gives no ball: checked by hand on 2026-12-16, not asserted here, since the wide
+    growth has no switch.)"""
     photo, = [p for p in photos('calibration')
               if p['file'] == 'WIN_20250110_19_47_52_Pro_fd7df9.jpg']
     height, width = photo['image'].shape[:2]

@@ -38,7 +38,7 @@ def test_processes_stop_one_at_a_time_the_last_started_first(tmp_path: Path) -> 
     script = tmp_path / 'child.py'
     script.write_text(CHILD, encoding='utf-8')
     log = tmp_path / 'events.log'
-    launcher = Launcher([], stop_timeout=10.0)
+    launcher = Launcher([], stop_timeout=STOP_TIMEOUT)
     for name in ('driver', 'odometry', 'controller'):       # start order
         child = subprocess.Popen([sys.executable, str(script), name, str(log)],
                                  stdout=subprocess.PIPE, start_new_session=True, text=True)
