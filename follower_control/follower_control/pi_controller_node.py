@@ -34,6 +34,7 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from follower_core import pi_controller as pi
+from follower_core.freshness import is_stale
 from follower_core.kinematics import DiffDriveKinematics, limit_wheel_speeds
 from follower_core.parameters import merge, select
 from follower_core.robot import ROBOT_TABLE
@@ -53,6 +54,8 @@ CONTROLLER_ROWS = frozenset({'kp_v', 'ki_v', 'kp_omega', 'ki_omega', 'max_correc
                              'max_angular_speed'})
 LEFT_JOINT, RIGHT_JOINT = 'left_wheel_joint', 'right_wheel_joint'
 ODOM_FAULT = 'implausible odometry'
+CLOCK_BACK = ('the clock went back since the last odom: wheels stopped until odom '
+              'arrives again, not driving blind')
 CMD_STALE = 'no cmd_vel for more than cmd_vel_timeout: desired twist zero'
 
 
@@ -167,13 +170,20 @@ class PiControllerNode(Node):
             self._stop(ODOM_FAULT, log=False)    # logged once by _on_odom
             self.status.report(ERROR, ODOM_FAULT, seconds)
             return
-        if self._age(self.last_odom_time, now) > p['odom_timeout']:
-            self._stop(f"no odom for more than odom_timeout ({p['odom_timeout']:g} s): wheels "
-                       'stopped, not driving blind')
+        odom_age = self._age(self.last_odom_time, now)
+        if is_stale(odom_age, p['odom_timeout']):
+            if odom_age < 0.0:
+                # Received before the clock went back: forgotten until odom arrives again.
+                self.last_odom_time = None
+                self._stop(CLOCK_BACK)
+            else:
+                self._stop(f"no odom for more than odom_timeout ({p['odom_timeout']:g} s): "
+                           'wheels stopped, not driving blind')
             self.status.report(WARN, self._stop_cause, seconds)
             return
         desired = self.desired
-        if self._age(self.last_cmd_time, now) > p['cmd_vel_timeout']:
+        if is_stale(self._age(self.last_cmd_time, now), p['cmd_vel_timeout']):
+            self.last_cmd_time = None      # one from before the clock went back is forgotten
             if not self._cmd_stale:
                 self.get_logger().info(f'{CMD_STALE}, integrators reset')
                 self._cmd_stale = True

@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
+from follower_core.freshness import is_stale
 from follower_core.hardware_params import (HARDWARE_BACKENDS, MOTOR_HARDWARE_TABLE,
                                            MOTOR_TABLE, duty_check)
 from follower_core.kinematics import limit_wheel_speeds
@@ -137,13 +138,15 @@ class MotorDriverNode(Node):
             return
         age = (self.get_clock().now() - self.last_command_time).nanoseconds * 1e-9
         timeout = self.values['command_timeout']
-        if age > timeout:
+        if is_stale(age, timeout):
             self.stop()
             self.last_command_time = None
             if not self._timed_out:
                 self.get_logger().warning(
                     f'no wheel command for {age:.2f} s (> command_timeout {timeout:g} s): '
-                    'wheels stopped')
+                    'wheels stopped' if age >= 0.0 else
+                    f'the clock went back {-age:.2f} s since the last wheel command: wheels '
+                    'stopped until the next one')
                 self._timed_out = True
 
     def _publish_encoders(self) -> None:

@@ -37,6 +37,7 @@ from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
+from follower_core.freshness import is_stale
 from follower_core.odometry import (ODOMETRY_TABLE, UNOBSERVED_VARIANCE, EncoderOdometry,
                                     OdometryState)
 from follower_core.parameters import merge, select
@@ -112,7 +113,7 @@ class OdometryNode(Node):
         if self.last_command_time is None or self.command_stale:
             return
         age = (self.get_clock().now() - self.last_command_time).nanoseconds * 1e-9
-        if age > self.params['wheel_command_timeout']:
+        if is_stale(age, self.params['wheel_command_timeout']):
             self.odometry.set_wheel_command(0.0, 0.0)
             self.command_stale = True
 

@@ -29,6 +29,8 @@ import math
 
 import numpy as np
 
+from follower_core.freshness import is_stale
+
 SIDES = ('left', 'right')
 
 
@@ -126,11 +128,22 @@ class PlannerInputs:
         return self._range_stamp[side]
 
     def stale_sources(self, now: float) -> list[str]:
-        """The inputs silent for longer than ``sensor_timeout`` at ``now`` (empty: all fresh)."""
+        """The inputs silent for longer than ``sensor_timeout`` at ``now`` (empty: all fresh).
+
+        A reading stamped after ``now`` came before the clock went back: it is forgotten (as
+        if never received), so the source stays stale until it is heard again on the new
+        clock instead of counting as fresh once the clock catches up with its stamp
+        (follower_core.freshness).
+        """
+        for side in SIDES:
+            if self._range_stamp[side] > now:
+                self._range_stamp[side] = -math.inf
+        if self._close_stamp > now:
+            self._close_stamp = -math.inf
         stale = [f'{side} sonar' for side in SIDES
                  if self._range_cm[side] is None
-                 or now - self._range_stamp[side] > self.sensor_timeout]
-        if now - self._close_stamp > self.sensor_timeout:
+                 or is_stale(now - self._range_stamp[side], self.sensor_timeout)]
+        if is_stale(now - self._close_stamp, self.sensor_timeout):
             stale.append('ball detector')
         return stale
 
