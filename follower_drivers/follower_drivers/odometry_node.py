@@ -17,7 +17,9 @@ tick difference. ``speed_estimate: ticks`` is the per-interval tick difference (
 Bad feedback never reaches odom:
 - malformed messages (missing joints, non-finite or fractional counters) are logged
   (throttled) and skipped;
-- a stamp that is not after the last one is dropped (odom stamps only go forward);
+- a stamp that is not after the last one is dropped (odom stamps only go forward), and so is
+  one more than ``MAX_STAMP_LEAD`` ahead of the node's clock; a last stamp that far ahead
+  (the clock went back: sim_world restarted) is forgotten, so odometry goes on;
 - a tick step beyond what the motors can do in the elapsed time (tick_plausibility_margin x
   max_wheel_speed x dt) is not integrated and not published; the fault is logged once per
   episode and published as a diagnostic_msgs/DiagnosticArray (level ERROR) on ``diagnostics``,
@@ -41,8 +43,8 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from follower_core.freshness import is_stale
-from follower_core.odometry import (ODOMETRY_TABLE, UNOBSERVED_VARIANCE, EncoderOdometry,
-                                    OdometryState)
+from follower_core.odometry import (MAX_STAMP_LEAD, ODOMETRY_TABLE, UNOBSERVED_VARIANCE,
+                                    EncoderOdometry, OdometryState)
 from follower_core.parameters import merge, select
 from follower_core.robot import ROBOT_TABLE
 from follower_core.speed_estimate import STALL_TIME
@@ -132,6 +134,20 @@ class OdometryNode(Node):
             self.get_logger().warning(f'bad wheel/encoders message skipped: {exc}',
                                       throttle_duration_sec=2.0)
             return
+        now = self.get_clock().now()
+        # Simulated time reads 0 until the first /clock message: nothing to compare with.
+        lead = (stamp - now).nanoseconds * 1e-9 if now.nanoseconds > 0 else 0.0
+        if lead > MAX_STAMP_LEAD:
+            self.get_logger().warning(
+                f'wheel/encoders stamp {stamp.nanoseconds * 1e-9:.3f} s is {lead:.3f} s ahead '
+                'of the clock: not a sample time, dropped', throttle_duration_sec=2.0)
+            return
+        if self.last_stamp is not None and now.nanoseconds > 0 and \
+                (self.last_stamp - now).nanoseconds * 1e-9 > MAX_STAMP_LEAD:
+            self.get_logger().warning(
+                'the clock went back since the last wheel/encoders reading: the time base '
+                'restarts from this one')
+            self.last_stamp = None
         if self.last_stamp is not None and stamp <= self.last_stamp:
             self.get_logger().warning(
                 f'wheel/encoders stamp {stamp.nanoseconds * 1e-9:.3f} s is not after the last '
@@ -164,7 +180,7 @@ class OdometryNode(Node):
         stalled = self.odometry.stalled_wheels
         if not stalled:
             if self.stall is not None:
-                self.get_logger().info(f'{self.stall} turns again')
+                self.get_logger().info(f'{self.stall}: turning again')
                 self.stall = None
             self._report(OK, 'plausible encoder readings', stamp)
             return

@@ -65,6 +65,13 @@ _SMALL_ANGLE = 1e-6
 # so that a fusing filter ignores it.
 UNOBSERVED_VARIANCE = 1e6
 DEFAULT_TICK_PLAUSIBILITY_MARGIN = 1.5
+# s: an encoder stamp further than this ahead of the odometry's own clock is not a sample
+# time (a corrupted stamp; or the clock went back since, when it is the last stamp): such a
+# reading is dropped, such a last stamp forgotten. Without it, one stamp 1000 s ahead let a
+# 30000-tick jump through (the plausibility limit grows with dt) and every later reading
+# was dropped as 'not after the last one'. Generous: /clock and the encoders arrive on
+# different topics, so a stamp can lead the clock by a few of its periods under load.
+MAX_STAMP_LEAD = 1.0
 TICK_SLACK = 1          # ticks: a reading is quantised to one tick either way
 SPEED_ESTIMATES = ('observer', 'ticks')
 DEFAULT_SPEED_ESTIMATE = 'observer'

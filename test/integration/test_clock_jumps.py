@@ -7,6 +7,7 @@ from geometry_msgs.msg import Twist
 from rclpy.parameter import Parameter
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Header
 from sensor_msgs.msg import JointState
 
 from conftest import RosHarness, package_config
@@ -106,3 +107,29 @@ def test_motor_driver_stops_when_commands_stop_after_time_went_back(ros: RosHarn
     finally:
         ros.executor.remove_node(node)
         node.destroy_node()
+
+
+def test_odometry_goes_on_after_time_went_back(ros: RosHarness) -> None:
+    """Encoders stamped with the simulated clock; the clock goes back 90 s. Before, every
+    later reading was 'not after the last one' and odom stayed silent for 90 s."""
+    from builtin_interfaces.msg import Time as TimeMsg
+    from rclpy.qos import qos_profile_sensor_data
+    clock = SimClock(ros, 100.0)
+    process = ros.start('follower_drivers', 'odometry', with_robot_yaml=True,
+                        param_files=(package_config('follower_drivers', 'odometry.yaml'),),
+                        params={'use_sim_time': True})
+    odom = ros.subscribe('/odom', Odometry)
+    encoders = ros.publisher('/wheel/encoders', JointState, qos_profile_sensor_data)
+    ros.wait_for_subscribers(encoders)
+
+    def publish() -> None:
+        now = clock.now
+        encoders.publish(JointState(
+            header=Header(stamp=TimeMsg(sec=int(now), nanosec=int((now % 1.0) * 1e9))),
+            name=['left_wheel_joint', 'right_wheel_joint'], position=[0.0, 0.0]))
+    ros.node.create_timer(0.02, publish)
+    stamp = lambda message: message.header.stamp.sec + message.header.stamp.nanosec * 1e-9  # noqa
+    assert ros.spin_until(lambda: odom and stamp(odom[-1]) > 100.0, 15.0), ros.process_outputs()
+    clock.jump_to(10.0)
+    assert ros.spin_until(lambda: stamp(odom[-1]) < 20.0, 5.0), ros.process_outputs()
+    assert 'the clock went back' in process.output()

@@ -205,6 +205,28 @@ def test_stamps_going_backwards_are_dropped_not_republished(ros: RosHarness) -> 
     assert 'is not after the last one' in process.output()
 
 
+def test_a_stamp_from_the_future_is_dropped_and_odometry_goes_on(ros: RosHarness) -> None:
+    """One reading stamped 1000 s ahead of the clock, with a +30000 tick jump: before, the
+    long dt let the jump through (the pose leapt 31.9 m) and every later reading was dropped as
+    'not after the last one', so odom fell silent. Now it is dropped and odom goes on."""
+    process, odom, _, encoders = _start(ros)
+    base = 1000
+    _latch(ros, encoders, odom, 1.0, base)
+    step = round(0.25 * 0.02 / TICK)
+    t, ticks = 1.0, base
+    for k in range(20):
+        t += 0.02
+        ticks += step
+        if k == 5:
+            future = ros.node.get_clock().now().nanoseconds * 1e-9 + 1000.0
+            _send(ros, encoders, future, ticks + 30000, ticks + 30000)
+        _send(ros, encoders, t, ticks, ticks)
+    last = _drive_to_end(ros, encoders, odom, t, ticks)
+    assert max(abs(m.pose.pose.position.x) for m in odom) < 0.2, 'the jump reached odom'
+    assert last.pose.pose.position.x == pytest.approx(20 * step * TICK, abs=2 * step * TICK)
+    assert 'ahead of the clock' in process.output()
+
+
 def test_parameters_set_at_run_time_take_effect_or_are_refused(ros: RosHarness) -> None:
     _, odom, diagnostics, encoders = _start(ros)
     _latch(ros, encoders, odom, 1.0, 0)
@@ -313,4 +335,4 @@ def test_a_wheel_that_stands_still_under_its_command_reads_zero_with_a_warning(
     moving = drive(1.0, 6)            # 6 ticks per 20 ms: 9.8 rad/s
     assert moving[-1].twist.twist.linear.x > 0.2, ros.process_outputs()
     assert _levels(diagnostics)[-1] == DiagnosticStatus.OK
-    assert 'turns again' in process.output()
+    assert 'turning again' in process.output()
