@@ -16,7 +16,10 @@ Safety (ARCHITECTURE.md): no cmd_vel for ``cmd_vel_timeout`` -> desired zero and
 reset; no odom for ``odom_timeout`` -> zero wheel command (never drive blind); odometry outside
 the physical limits (|v| > margin x max_linear_speed, |omega| > margin x max_angular_speed, or
 non-finite) is a fault -> zero wheel command, logged once per episode, control resumes with the
-first plausible odom; non-finite cmd_vel -> a stop; a zero wheel command is delivered on
+first plausible odom; a measurement that does not respond to the commands (the correction
+above follower_core.pi_controller.RESPONSE_* for RESPONSE_TIME: stalled wheels, a dead encoder,
+frozen odometry) is a fault -> zero wheel command until the robot is asked to rest and odom
+says it rests (ResponseWatch); non-finite cmd_vel -> a stop; a zero wheel command is delivered on
 shutdown (follower_ros.shutdown.publish_final). The state goes to ``diagnostics`` (status
 ``pi_controller``: OK while it controls on live cmd_vel and odom, WARN or ERROR with the cause),
 on every change and once a second.
@@ -56,6 +59,7 @@ LEFT_JOINT, RIGHT_JOINT = 'left_wheel_joint', 'right_wheel_joint'
 ODOM_FAULT = 'implausible odometry'
 CLOCK_BACK = ('the clock went back since the last odom: wheels stopped until odom '
               'arrives again, not driving blind')
+RESPONSE_FAULT = 'the wheels do not respond to the commands'
 CMD_STALE = 'no cmd_vel for more than cmd_vel_timeout: desired twist zero'
 
 
@@ -89,6 +93,7 @@ class PiControllerNode(Node):
         self._stop_cause: str | None = None      # log each cause of a stop once
         self._odom_fault: str | None = None      # set while odometry is implausible
         self._cmd_stale = True
+        self.response = pi.ResponseWatch()       # wheels that do not follow -> stop
         self.cmd_subscription = self.create_subscription(
             Twist, 'cmd_vel', self._on_cmd_vel, COMMAND_QOS)
         # Best effort accepts both reliable and best-effort odom publishers.
@@ -190,6 +195,12 @@ class PiControllerNode(Node):
             desired = (0.0, 0.0)
         else:
             self._cmd_stale = False
+        if self.response.fault is not None:
+            # Stopped until asked to rest while resting (follower_core ResponseWatch).
+            if self.response.update((0.0, 0.0), self.measured, desired, dt) is not None:
+                self._stop(RESPONSE_FAULT, log=False)
+                self.status.report(ERROR, self.response.fault, seconds)
+                return
         level, text = ((WARN, CMD_STALE) if self._cmd_stale
                        else (OK, 'controlling on live cmd_vel and odom'))
         self.status.report(level, text, seconds)
@@ -202,6 +213,13 @@ class PiControllerNode(Node):
             # Held in reset while there is no command: braking towards zero must not wind up
             # the integrators and bias the first command that arrives.
             self.controller.reset()
+        reason = self.response.update((v_c, omega_c), self.measured, desired, dt)
+        if reason is not None:
+            self.get_logger().error(f'{reason}: wheels stopped until the robot is asked to '
+                                    'rest and odometry says it rests')
+            self._stop(RESPONSE_FAULT, log=False)
+            self.status.report(ERROR, reason, seconds)
+            return
         left, right = self.kinematics.wheel_speeds(v_c, omega_c)             # eq. 14
         left, right = limit_wheel_speeds(left, right, p['max_wheel_speed'])
         self._publish(left, right, v_c, omega_c, now)

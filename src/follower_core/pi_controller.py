@@ -49,6 +49,11 @@ DEFAULT_REFERENCE_TIME_CONSTANT = 0.12  # s, reference model of the integral (2-
 
 
 DEFAULT_PLAUSIBILITY_MARGIN = 1.5    # measured speed beyond margin x limit is a sensor fault
+# The wheels must follow the controller: a correction |u| (v_c - v_actual, eqs. 8-9) above these
+# for RESPONSE_TIME s means the measurement does not respond to the commands (ResponseWatch).
+RESPONSE_TIME = 1.0                 # s; a step settles in about 0.45 s (section 5.5)
+RESPONSE_SPEED_ERROR = 0.25         # m/s
+RESPONSE_TURN_ERROR = 1.0           # rad/s
 
 # The pi_controller node's own parameters (the robot description rows come from
 # follower_core.robot.ROBOT_TABLE). Every row is live: gains and limits retune the controller,
@@ -106,6 +111,53 @@ def implausible_twist(v: float, omega: float, max_linear_speed: float,
         return (f'odometry omega={omega:g} rad/s is beyond {margin:g} x max_angular_speed '
                 f'({margin * max_angular_speed:g} rad/s)')
     return None
+
+
+class ResponseWatch:
+    """Does the measured twist respond to the controlled one? A fault when it does not.
+
+    Eqs. 8-9 command the measurement plus a correction, so a measurement that does not follow
+    (a dead encoder or frozen odometry reading 0 while the robot drives: the correction and
+    the integral push the wheels up to full speed; odometry stuck at 0.9 m/s with cmd_vel at
+    zero: full reverse after the integral winds up; wheels stalled against an obstacle) keeps
+    the correction large. A correction above ``speed_error`` (m/s) or ``turn_error`` (rad/s)
+    for ``time`` s is that fault. It stays until the robot is asked to rest and the
+    measurement says it rests (both below the thresholds): a dead encoder stops the robot
+    until the next stop command instead of letting it drive on blind.
+    """
+
+    def __init__(self, time: float = RESPONSE_TIME, speed_error: float = RESPONSE_SPEED_ERROR,
+                 turn_error: float = RESPONSE_TURN_ERROR) -> None:
+        if not (time > 0 and speed_error > 0 and turn_error > 0):
+            raise ValueError('ResponseWatch needs time, speed_error and turn_error > 0')
+        self.time, self.speed_error, self.turn_error = float(time), float(speed_error), \
+            float(turn_error)
+        self.reset()
+
+    def reset(self) -> None:
+        """No fault, nothing accumulated."""
+        self._since = 0.0
+        self.fault: str | None = None
+
+    def update(self, controlled: tuple[float, float], measured: tuple[float, float],
+               desired: tuple[float, float], dt: float) -> str | None:
+        """One control step (dt s): the fault's reason while there is one, else None."""
+        (v_c, omega_c), (v, omega), (v_d, omega_d) = controlled, measured, desired
+        if self.fault is not None:
+            if (abs(v_d) < self.speed_error and abs(omega_d) < self.turn_error
+                    and abs(v) < self.speed_error and abs(omega) < self.turn_error):
+                self.reset()                     # asked to rest, and resting
+            return self.fault
+        if abs(v_c - v) > self.speed_error or abs(omega_c - omega) > self.turn_error:
+            self._since += dt if math.isfinite(dt) and dt > 0 else 0.0
+        else:
+            self._since = 0.0
+        if self._since >= self.time:
+            self.fault = (f'the wheels do not respond: odometry reads v={v:.3g} m/s, '
+                          f'omega={omega:.3g} rad/s while v_c={v_c:.3g} m/s, '
+                          f'omega_c={omega_c:.3g} rad/s was commanded for {self.time:g} s '
+                          '(stalled wheels, a dead encoder or frozen odometry)')
+        return self.fault
 
 
 def _clamp(value: float, low: float, high: float) -> float:

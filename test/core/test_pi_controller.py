@@ -175,3 +175,22 @@ def test_the_reference_model_takes_the_overshoot_out_of_the_integral():
     assert metrics.overshoot_percent == 0.0 and metrics.settling_time <= PAPER_SETTLING
     with pytest.raises(ValueError, match='reference_time_constant'):
         VelocityPIController(reference_time_constant=-1.0)
+
+
+def test_response_watch_faults_when_the_measurement_does_not_follow():
+    """The measurement stuck at zero under a 0.6 m/s command: a fault after RESPONSE_TIME that
+    stays while motion is asked for, and clears once rest is asked for and measured."""
+    from follower_core.pi_controller import RESPONSE_TIME, ResponseWatch
+    watch = ResponseWatch()
+    steps = int(round(RESPONSE_TIME / 0.02))
+    for _ in range(steps - 1):
+        assert watch.update((0.6, 0.0), (0.0, 0.0), (0.4, 0.0), 0.02) is None
+    assert 'do not respond' in watch.update((0.6, 0.0), (0.0, 0.0), (0.4, 0.0), 0.02)
+    assert watch.update((0.0, 0.0), (0.0, 0.0), (0.4, 0.0), 0.02) is not None
+    assert watch.update((0.0, 0.0), (0.9, 0.0), (0.0, 0.0), 0.02) is not None  # not resting
+    assert watch.update((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0.02) is None
+    # A measurement that follows within RESPONSE_TIME never faults (a step settles in 0.45 s).
+    for k in range(200):
+        measured = 0.4 * (1.0 - math.exp(-k * 0.02 / 0.1))
+        assert watch.update((0.4 + 1.5 * (0.4 - measured), 0.0), (measured, 0.0),
+                            (0.4, 0.0), 0.02) is None

@@ -186,7 +186,8 @@ def test_odom_timeout_set_at_run_time_takes_effect(ros: RosHarness) -> None:
     assert result.successful, result.reason
     odom_on = {'on': True}
     _feed(ros, [(cmd_pub, lambda: _twist(0.4, 0.0))])
-    ros.node.create_timer(0.05, lambda: odom_on['on'] and odom_pub.publish(_odom(0.0, 0.0)))
+    # Odometry that follows the command (a frozen one is a fault of its own, below).
+    ros.node.create_timer(0.05, lambda: odom_on['on'] and odom_pub.publish(_odom(0.4, 0.0)))
     assert _settled(ros, commands, lambda left, right: left > 1.0), ros.process_outputs()
     stops = process.output().count('not driving blind')     # the start, before any odom
     odom_on['on'] = False
@@ -263,3 +264,32 @@ def test_a_new_cmd_vel_reaches_the_wheels_at_once_not_at_the_next_tick(
     moving = next(m for m in commands[count:] if _wheels(m)['left_wheel_joint'] > 0.0)
     assert (moving.header.stamp.sec, moving.header.stamp.nanosec) == (100, 0)
     assert process.interrupt() == 0
+
+
+def test_odometry_that_does_not_respond_stops_the_wheels_until_asked_to_rest(
+        ros: RosHarness) -> None:
+    """Plausible but frozen odometry (a dead encoder reads 0 while the robot drives): eqs. 8-9
+    add the correction and the integral until the wheels run at full speed (1.0 m/s for a
+    desired 0.4 m/s, before). Now the wheels stop after RESPONSE_TIME, ERROR on diagnostics,
+    and stay stopped until a rest command while resting; then control resumes."""
+    process, commands, _, cmd_pub, odom_pub = _start(ros)
+    diagnostics = ros.subscribe('/diagnostics', DiagnosticArray)
+    state = {'cmd': 0.4, 'v': 0.0}
+    _feed(ros, [(cmd_pub, lambda: _twist(state['cmd'], 0.0)),
+                (odom_pub, lambda: _odom(state['v'], 0.0))])
+    stopped = lambda left, right: left == right == 0.0   # noqa: E731
+    assert _settled(ros, commands, lambda left, right: left > 1.0), ros.process_outputs()
+    start = len(commands)
+    assert _settled(ros, commands, stopped), ros.process_outputs()
+    peak = max(max(_wheels(m).values()) for m in commands[start:])
+    assert peak * R < 0.8, f'the wheels reached {peak * R:.2f} m/s before stopping'
+    ros.spin_for(1.0)                           # cmd_vel still 0.4: stays stopped
+    assert stopped(*_wheels(commands[-1]).values()), ros.process_outputs()
+    assert process.output().count('the wheels do not respond') == 1, process.output()
+    assert any(s.level == DiagnosticStatus.ERROR for s in _controller_status(diagnostics))
+
+    state['cmd'] = 0.0                          # asked to rest, and resting: cleared
+    ros.spin_for(0.3)
+    state['cmd'], state['v'] = 0.4, 0.4         # odometry that follows: control resumes
+    assert _settled(ros, commands, lambda left, right: left > 1.0), ros.process_outputs()
+    assert 'control resumes' in process.output()
