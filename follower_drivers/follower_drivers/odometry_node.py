@@ -180,7 +180,7 @@ class OdometryNode(Node):
         stalled = self.odometry.stalled_wheels
         if not stalled:
             if self.stall is not None:
-                self.get_logger().info(f'{self.stall}: turning again')
+                self.get_logger().info(f'{self.stall}: no longer stalled')
                 self.stall = None
             self._report(OK, 'plausible encoder readings', stamp)
             return

@@ -188,6 +188,7 @@ def test_response_watch_faults_when_the_measurement_does_not_follow():
     assert 'do not respond' in watch.update((0.6, 0.0), (0.0, 0.0), (0.4, 0.0), 0.02)
     assert watch.update((0.0, 0.0), (0.0, 0.0), (0.4, 0.0), 0.02) is not None
     assert watch.update((0.0, 0.0), (0.9, 0.0), (0.0, 0.0), 0.02) is not None  # not resting
+    assert watch.update((0.0, 0.0), (0.0, 0.0), (0.2, 0.0), 0.02) is not None  # slow, not rest
     assert watch.update((0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0.02) is None
     # A measurement that follows within RESPONSE_TIME never faults (a step settles in 0.45 s).
     for k in range(200):

@@ -335,4 +335,4 @@ def test_a_wheel_that_stands_still_under_its_command_reads_zero_with_a_warning(
     moving = drive(1.0, 6)            # 6 ticks per 20 ms: 9.8 rad/s
     assert moving[-1].twist.twist.linear.x > 0.2, ros.process_outputs()
     assert _levels(diagnostics)[-1] == DiagnosticStatus.OK
-    assert 'turning again' in process.output()
+    assert 'no longer stalled' in process.output()
