@@ -238,6 +238,11 @@ class Launcher:
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
 
+    @property
+    def interrupted(self) -> bool:
+        """True once a stop was asked for (SIGINT or SIGTERM to the launcher)."""
+        return self._stop_requested.is_set()
+
     def _wait(self) -> str:
         """Wait for the end of the run; return the name of a node that died, or ''."""
         ends_launch = {spec.name for spec in self.specs if spec.ends_launch}

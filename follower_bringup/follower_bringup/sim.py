@@ -93,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f'  report: {output}')
         if args.bag:
             print(f'  bag: {Path(args.bag).resolve()}')
+    elif status == EXIT_OK and launcher.interrupted:
+        # The user stopped it (Ctrl-C): a clean stop, status 0, as every launcher.
+        print('sim: stopped before the end of the run: no summary')
     elif status == EXIT_OK:
         print(f'sim: the run ended but wrote no summary to {summary_file}', file=sys.stderr)
         return 1

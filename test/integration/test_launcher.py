@@ -13,6 +13,7 @@ import time
 import pytest
 from conftest import ManagedProcess, RosHarness
 from rcl_interfaces.srv import GetParameters
+from rclpy.qos import qos_profile_sensor_data
 
 NODES = ['odometry', 'ball_detector', 'planner', 'pi_controller']
 
@@ -128,6 +129,20 @@ def test_sim_duration_ends_the_run_after_that_much_simulated_time(ros: RosHarnes
         assert summary['start_time'] >= 0.5 - 0.01, summary
         assert 'graph ready after holding' in launcher.output()
     assert 'scenario env1: 3.0 s simulated' in launcher.output()
+    assert 'every node exited cleanly' in launcher.output()
+
+
+def test_sim_stopped_by_the_user_before_the_end_exits_0(ros: RosHarness) -> None:
+    """Ctrl-C during a run: before, 'the run ended but wrote no summary' and status 1."""
+    from rosgraph_msgs.msg import Clock
+    clock = ros.subscribe('/clock', Clock, qos_profile_sensor_data)
+    launcher = ros.start('follower_bringup', 'sim', args=(
+        '--scenario', 'env1', '--no-video', '--start-at-once', '--output',
+        str(ros.tmp_path / 'run')))
+    ros.wait_for_messages(clock, 20, timeout=60.0)
+    launcher.popen.send_signal(signal.SIGINT)
+    assert launcher.wait(timeout=60.0) == 0, launcher.output()
+    assert 'stopped before the end of the run' in launcher.output()
     assert 'every node exited cleanly' in launcher.output()
 
 
