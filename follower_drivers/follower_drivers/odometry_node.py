@@ -24,10 +24,7 @@ Bad feedback never reaches odom:
   max_wheel_speed x dt) is not integrated and not published; the fault is logged once per
   episode and published as a diagnostic_msgs/DiagnosticArray (level ERROR) on ``diagnostics``,
   with an OK status when plausible readings return (``follower_ros.diagnostics.StatusReporter``:
-  on every change, otherwise once a second, so the current state is always on the topic);
-- a wheel whose counter stands still under a command that turns it (stalled, blocked, a dead
-  encoder) has its speed reported as zero, not the observer's model guess; WARN on
-  ``diagnostics`` and one log line per episode.
+  on every change, otherwise once a second, so the current state is always on the topic).
 
 Parameters: follower_core.odometry.ODOMETRY_TABLE plus the robot rows of ROBOT_TABLE, all live
 except the geometry (read-only).
@@ -47,9 +44,8 @@ from follower_core.odometry import (MAX_STAMP_LEAD, ODOMETRY_TABLE, UNOBSERVED_V
                                     EncoderOdometry, OdometryState)
 from follower_core.parameters import merge, select
 from follower_core.robot import ROBOT_TABLE
-from follower_core.speed_estimate import STALL_TIME
 from follower_drivers.joint_state import wheel_values
-from follower_ros.diagnostics import ERROR, OK, WARN, StatusReporter
+from follower_ros.diagnostics import ERROR, OK, StatusReporter
 from follower_ros.geometry import yaw_to_quaternion
 from follower_ros.params import declare_table
 from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
@@ -79,7 +75,6 @@ class OdometryNode(Node):
         self.last_stamp: Time | None = None
         self.fault: str | None = None            # set during an episode of implausible ticks
         self.rejected = 0                        # rejected readings since the start
-        self.stall: str | None = None            # the stalled wheels while there are any
         self.encoder_subscription = self.create_subscription(
             JointState, 'wheel/encoders', self._on_encoders, SENSOR_QOS)
         self.command_subscription = self.create_subscription(
@@ -171,27 +166,9 @@ class OdometryNode(Node):
         if self.fault is not None:
             self.get_logger().info('plausible wheel/encoders readings again: odometry resumes')
             self.fault = None
-        self._report_stall(stamp)
+        self._report(OK, 'plausible encoder readings', stamp)
         if not first:
             self.odom_publisher.publish(self._to_message(state, message))
-
-    def _report_stall(self, stamp: Time) -> None:
-        """WARN while a wheel stands still under a command that turns it (logged once)."""
-        stalled = self.odometry.stalled_wheels
-        if not stalled:
-            if self.stall is not None:
-                self.get_logger().info(f'{self.stall}: no longer stalled')
-                self.stall = None
-            self._report(OK, 'plausible encoder readings', stamp)
-            return
-        wheels = ' and '.join(f'{side} wheel' for side in stalled)
-        if self.stall != wheels:
-            self.get_logger().warning(
-                f'{wheels}: commanded to turn but the encoder counter has not moved for '
-                f'{STALL_TIME:g} s (stalled, blocked or a dead encoder): its speed is reported '
-                'as zero')
-            self.stall = wheels
-        self._report(WARN, f'{wheels} stalled: commanded, but the counter stands still', stamp)
 
     def _report_fault(self, reason: str, stamp: Time) -> None:
         self.rejected += 1

@@ -238,16 +238,6 @@ class EncoderOdometry:
                                min(max(float(right), -limit), limit))
 
     @property
-    def stalled_wheels(self) -> tuple[str, ...]:
-        """The wheels ('left', 'right') the observer found stalled at the last reading: their
-        counter stands still under a command that turns them, so their speed is reported as
-        zero (follower_core.speed_estimate)."""
-        if not self.observing:
-            return ()
-        return tuple(side for side, stalled in zip(('left', 'right'), self._observer.stalled)
-                     if stalled)
-
-    @property
     def observing(self) -> bool:
         """True when the twist comes from the observer (chosen, and a command was given)."""
         return self._observer is not None and self._wheel_command is not None

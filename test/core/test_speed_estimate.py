@@ -100,35 +100,3 @@ def test_observer_follows_the_counter_wrap_and_rejects_bad_input():
         wheel.update(float('nan'), 0.0, DT)
     with pytest.raises(ValueError):
         WheelSpeedObserver(0, 16)
-
-
-def _stalled_run(command: float, seconds: float, counter_moves: bool = False):
-    n = ROBOT.ticks_per_revolution
-    odometry = EncoderOdometry(ROBOT.wheel_radius, ROBOT.wheel_separation, n,
-                               ROBOT.encoder_counter_bits, max_wheel_speed=32.0,
-                               speed_estimate='observer')
-    odometry.update(0, 0, math.nan)
-    odometry.set_wheel_command(command, command)
-    ticks, angle, states = 0, 0.0, []
-    for _ in range(int(round(seconds / 0.02))):
-        if counter_moves:
-            angle += command * 0.02
-            ticks = math.floor(angle * n / (2 * math.pi))
-        states.append((odometry.update(ticks, ticks, 0.02), odometry.stalled_wheels))
-    return states
-
-
-def test_a_stalled_wheel_reads_zero_speed_not_the_models_guess():
-    """Both wheels commanded 20 rad/s (0.65 m/s) and the counters standing still (the robot
-    pushing a wall, a dead encoder): before, the observer reported 0.47 m/s for as long as
-    the stall lasted; after STALL_TIME of a still counter the twist is zero and says why."""
-    from follower_core.speed_estimate import STALL_TIME
-    states = _stalled_run(20.0, 2.0)
-    after = [(state, stalled) for k, (state, stalled) in enumerate(states)
-             if (k + 1) * 0.02 > STALL_TIME + 0.02]
-    assert all(state.v == 0.0 and stalled == ('left', 'right') for state, stalled in after)
-    # A wheel that turns is never taken for stalled, down to a slow 0.3 rad/s.
-    for command in (20.0, 3.0, 0.3):
-        moving = _stalled_run(command, 2.0, counter_moves=True)
-        assert not any(stalled for _, stalled in moving), command
-        assert moving[-1][0].v == pytest.approx(command * ROBOT.wheel_radius, rel=0.2)

@@ -300,39 +300,3 @@ def test_with_wheel_commands_the_twist_is_the_observers_and_the_choice_is_live(
     assert all(abs(v / (TICK / 0.02) - round(v / (TICK / 0.02))) < 1e-6 for v in ticked)
     (bad,) = ros.set_parameters('/odometry', {'speed_estimate': 'kalman'})
     assert not bad.successful and 'observer' in bad.reason
-
-
-def test_a_wheel_that_stands_still_under_its_command_reads_zero_with_a_warning(
-        ros: RosHarness) -> None:
-    """Commanded 20 rad/s (0.65 m/s) with the counters standing still (stalled wheels, a dead
-    encoder): odom's twist is zero within half a second, not the observer's 0.47 m/s, and
-    diagnostics warn; once the counters move again the warning clears."""
-    process, odom, diagnostics, encoders = _start(ros)
-    commands = ros.publisher('/wheel/command', JointState)
-    ros.wait_for_subscribers(commands)
-    t = 1.0
-    _latch(ros, encoders, odom, t, 0)
-
-    def drive(seconds: float, step: int) -> list[Odometry]:
-        nonlocal t
-        start, ticks = len(odom), _ticks[0]
-        for _ in range(int(round(seconds / 0.02))):
-            commands.publish(_command(20.0, 20.0))
-            ros.spin_for(0.002)
-            t += 0.02
-            ticks += step
-            _send(ros, encoders, t, ticks, ticks)
-        _ticks[0] = ticks
-        return odom[start:]
-
-    _ticks = [0]
-    stalled = drive(1.0, 0)
-    assert len(stalled) > 30, ros.process_outputs()
-    late = [m.twist.twist.linear.x for m in stalled if _seconds(m) > 1.5]
-    assert late and all(v == 0.0 for v in late), late
-    assert DiagnosticStatus.WARN in _levels(diagnostics), ros.process_outputs()
-    assert process.output().count('encoder counter has not moved') == 1
-    moving = drive(1.0, 6)            # 6 ticks per 20 ms: 9.8 rad/s
-    assert moving[-1].twist.twist.linear.x > 0.2, ros.process_outputs()
-    assert _levels(diagnostics)[-1] == DiagnosticStatus.OK
-    assert 'no longer stalled' in process.output()
