@@ -3,7 +3,11 @@ timestamped edges and a fake /sys/class/pwm tree in a temporary folder."""
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -193,6 +197,42 @@ def test_a_pwm_that_cannot_be_written_at_start_fails_before_driving(chip, tmp_pa
         _l298n(tmp_path, tree)
     assert tree.read('pwmchip0', 0)['enable'] == 0
     assert not chip.requested
+
+
+def test_the_pwm_guard_turns_the_outputs_off_when_its_process_is_killed(chip, tmp_path):
+    tree = _tree(tmp_path)
+    script = ('import os, signal, sys\n'
+              'from follower_core.hardware import DutyMap\n'
+              'from follower_drivers.hw import fake\n'
+              'from follower_drivers.hw.motor import HBridgeMotors\n'
+              'fake.add_chip("/dev/gpiochip0")\n'
+              f'motors = HBridgeMotors(fake, bridge="l298n", pwm_root={str(tree.root)!r}, '
+              'pwm_frequency=20000.0, pwm={"left_pwm": "pwmchip0:0", "right_pwm": '
+              f'"pwmchip0:1"}}, pins={L298N_PINS!r}, duty_map=DutyMap(32.0, 1.0, 0.2, 0.8))\n'
+              'motors.set_wheel_velocity(32.0, -16.5)\n'
+              'print("driving", flush=True)\n'
+              'sys.stdin.read()\n')
+    child = subprocess.Popen([sys.executable, '-c', script], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout.readline().strip() == 'driving'
+        assert tree.read('pwmchip0', 0) == {'period': 50000, 'duty_cycle': 40000, 'enable': 1}
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait(timeout=10.0)
+        off = {'period': 50000, 'duty_cycle': 0, 'enable': 0}
+        assert _wait(lambda: all(tree.read('pwmchip0', c) == off for c in (0, 1))), \
+            [tree.read('pwmchip0', c) for c in (0, 1)]
+    finally:
+        child.kill()
+        child.wait()
+
+
+def test_closing_the_motors_ends_their_pwm_guard(chip, tmp_path):
+    motors = _l298n(tmp_path, _tree(tmp_path))
+    guard = motors.guard.process
+    assert guard.poll() is None
+    motors.close()
+    assert guard.poll() is not None and guard.returncode == 0
 
 
 def test_pwm_export_and_a_missing_chip(tmp_path):

@@ -4,6 +4,8 @@ live limits, and the fault paths that must stop the node before it drives."""
 from __future__ import annotations
 
 import math
+import os
+import signal
 
 import pytest
 from rclpy.qos import qos_profile_sensor_data
@@ -119,3 +121,22 @@ def test_a_pwm_write_error_while_driving_zeroes_the_outputs_and_exits_1(ros: Ros
     assert process.wait(timeout=20.0) == 1, process.output()
     assert 'motor_driver stopped' in process.output()
     assert tree.read('pwmchip0', 0) == {'period': 50000, 'duty_cycle': 0, 'enable': 0}
+
+
+def test_a_motor_driver_killed_while_driving_leaves_no_wheel_turning(ros: RosHarness):
+    """SIGKILL (a launcher's last escalation, the OOM killer) runs no shutdown code, and the
+    kernel keeps a sysfs PWM running: the guard process disables every channel."""
+    tree = _pwm_tree(ros.tmp_path)
+    command = ros.publisher('/wheel/command', JointState)
+    process = _motor_driver(ros, pwm_sysfs_root=str(tree.root), dead_band=1.0, min_duty=0.2,
+                            max_duty=0.8, command_timeout=5.0)
+    ros.wait_for_subscribers(command, timeout=20.0)
+    command.publish(JointState(name=['left_wheel_joint', 'right_wheel_joint'],
+                               velocity=[16.5, -32.0]))
+    assert ros.spin_until(lambda: tree.read('pwmchip0', 1)['duty_cycle'] == 40000, 10.0), \
+        process.output()
+    os.killpg(process.popen.pid, signal.SIGKILL)
+    assert process.wait(timeout=10.0) == -signal.SIGKILL
+    off = {'period': 50000, 'duty_cycle': 0, 'enable': 0}
+    assert ros.spin_until(lambda: all(tree.read('pwmchip0', c) == off for c in (0, 1)), 5.0), \
+        [tree.read('pwmchip0', c) for c in (0, 1)]

@@ -12,7 +12,9 @@ Bridges (``bridge`` parameter):
 Speed -> (direction, duty) is follower_core.hardware.DutyMap (dead band, minimum duty, duty
 limit). Stopping brakes or coasts (``stop_mode``). Every output goes to zero (duty 0, PWM
 disabled, all direction lines low) on close and on any write error; a write error is then
-raised again (OSError) so that the node stops with status 1 rather than drive blind.
+raised again (OSError) so that the node stops with status 1 rather than drive blind. A process
+that dies without closing (SIGKILL, a crash in C) leaves the kernel's PWM running: a guard
+process (follower_drivers.hw.pwm_guard) then disables every PWM channel.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ from follower_core.hardware import DutyMap, duty_to_ns, parse_pin, parse_pwm
 from follower_drivers.backends import MotorBackend
 from follower_drivers.hw.gpio import output_settings, request_lines, value_of
 from follower_drivers.hw.pwm import SysfsPwm
+from follower_drivers.hw.pwm_guard import PwmGuard
 
 BRIDGES = ('l298n', 'two_pwm')
 STOP_MODES = ('brake', 'coast')
@@ -116,17 +119,22 @@ class HBridgeMotors(MotorBackend):
         period_ns = int(round(1e9 / pwm_frequency))
         self.channels: list[SysfsPwm] = []
         self.outputs: _Outputs | None = None
+        self.guard: PwmGuard | None = None
+        names = ['left_pwm', 'right_pwm'] if bridge == 'l298n' else \
+            ['left_pwm', 'left_pwm_reverse', 'right_pwm', 'right_pwm_reverse']
+        outputs = [parse_pwm(pwm[name]) for name in names]
         try:
-            names = ['left_pwm', 'right_pwm'] if bridge == 'l298n' else \
-                ['left_pwm', 'left_pwm_reverse', 'right_pwm', 'right_pwm_reverse']
-            for name in names:
-                chip, channel = parse_pwm(pwm[name])
+            # The guard first: from the first enabled channel on, a dead process stops them.
+            self.guard = PwmGuard([SysfsPwm.folder(pwm_root, chip, channel)
+                                   for chip, channel in outputs])
+            for chip, channel in outputs:
                 self.channels.append(SysfsPwm(pwm_root, chip, channel, period_ns))
             self.outputs = _Outputs(gpio, pins)
             if 'standby' in pins:
                 self.outputs.set('standby', 1)
         except BaseException:
             self._all_off()
+            self._release_guard()
             raise
         split = 1 if bridge == 'l298n' else 2
         self.motors = (_Motor(bridge, self.channels[:split], self.outputs, 'left'),
@@ -171,9 +179,15 @@ class HBridgeMotors(MotorBackend):
                 except OSError:
                     pass
 
+    def _release_guard(self) -> None:
+        if self.guard is not None:
+            self.guard.close()
+            self.guard = None
+
     def close(self) -> None:
         """All outputs zero (not braking: the board may lose power next), lines released."""
         self._all_off()
+        self._release_guard()
         if self.outputs is not None:
             self.outputs.release()
         if self.encoders is not None:

@@ -32,7 +32,7 @@ class SysfsPwm:
         chip_dir = Path(root) / chip
         if not chip_dir.is_dir():
             raise BackendUnavailable(f'PWM {self.name}: {chip_dir} not found; {PWM_HINT}')
-        self.path = chip_dir / f'pwm{channel}'
+        self.path = self.folder(root, chip, channel)
         if not self.path.is_dir():
             check_access(str(chip_dir / 'export'), f'PWM {self.name}')
             try:
@@ -53,6 +53,11 @@ class SysfsPwm:
         write_text(self.path / 'duty_cycle', 0)
         write_text(self.path / 'period', self.period_ns)
         write_text(self.path / 'enable', 1)
+
+    @staticmethod
+    def folder(root: str | Path, chip: str, channel: int) -> Path:
+        """The sysfs folder of a channel once exported: <root>/pwmchipN/pwmM."""
+        return Path(root) / chip / f'pwm{channel}'
 
     def set_duty_ns(self, duty_ns: int) -> None:
         """Set the high time in ns (0..period); only changed values are written."""
