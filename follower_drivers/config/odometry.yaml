@@ -19,3 +19,5 @@
     # variances of x, y, z (m^2), roll, pitch, yaw (rad^2); z/roll/pitch are not observed
     pose_covariance_diagonal: [0.001, 0.001, 1000000.0, 1000000.0, 1000000.0, 0.01]  # x, y, z, roll, pitch, yaw variances (m^2, rad^2); 1e6 = not measured
     tick_plausibility_margin: 1.5  # a tick step beyond 1.5 x max_wheel_speed x dt is rejected
+    stall_speed: 4.0             # rad/s: a wheel commanded this fast must tick ...
+    stall_timeout: 1.0           # s: ... within this long, else no odom until it ticks (0 = off)

@@ -22,7 +22,10 @@ Bad feedback never reaches odom:
   max_wheel_speed x dt) is not integrated and not published; the fault is logged once per
   episode and published as a diagnostic_msgs/DiagnosticArray (level ERROR) on ``diagnostics``,
   with an OK status when plausible readings return (``follower_ros.diagnostics.StatusReporter``:
-  on every change, otherwise once a second, so the current state is always on the topic).
+  on every change, otherwise once a second, so the current state is always on the topic);
+- so is a wheel commanded at ``stall_speed`` or faster whose counter has not moved for
+  ``stall_timeout`` (a dead encoder or a blocked wheel), until that wheel ticks again: the
+  pi_controller, without odom, stops the wheels after its odom_timeout.
 
 Parameters: follower_core.odometry.ODOMETRY_TABLE plus the robot rows of ROBOT_TABLE, all live
 except the geometry (read-only).
@@ -66,7 +69,8 @@ class OdometryNode(Node):
             p['encoder_counter_bits'], p['velocity_rolling_window_size'],
             max_wheel_speed=p['max_wheel_speed'],
             plausibility_margin=p['tick_plausibility_margin'],
-            speed_estimate=p['speed_estimate'], motor_time_constant=p['motor_time_constant'])
+            speed_estimate=p['speed_estimate'], motor_time_constant=p['motor_time_constant'],
+            stall_speed=p['stall_speed'], stall_timeout=p['stall_timeout'])
         self.last_command_time: Time | None = None
         self.command_stale = False
         self.last_stamp: Time | None = None
@@ -89,6 +93,7 @@ class OdometryNode(Node):
             self.odometry.set_velocity_window(values['velocity_rolling_window_size'])
         self.odometry.max_wheel_speed = values['max_wheel_speed']
         self.odometry.plausibility_margin = values['tick_plausibility_margin']
+        self.odometry.set_stall_check(values['stall_speed'], values['stall_timeout'])
         if changed & {'speed_estimate', 'motor_time_constant'}:
             self.odometry.set_speed_estimate(values['speed_estimate'],
                                              values['motor_time_constant'])

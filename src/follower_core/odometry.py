@@ -46,6 +46,16 @@ reset by a driver restart, a wrong counter width) is rejected: the pose and twis
 they were, :attr:`EncoderOdometry.last_fault` says why, and the counters are latched at the
 new reading, so a counter reset costs one interval and a single corrupted reading two.
 
+Stalled feedback: a wheel commanded at ``stall_speed`` or faster (the observer's held command)
+whose counter has not moved for ``stall_timeout`` s is an unplugged or broken encoder, or a
+blocked wheel: either way the counters no longer say what the wheel does, and a controller fed
+with a zero speed would wind up its command. From then on the readings are rejected as above
+(:attr:`EncoderOdometry.last_fault` names the wheel) until that wheel's counter moves again,
+whatever the command does meanwhile (a consumer that stops the wheels for want of odometry
+does not end the fault by itself; turning the wheel, or pushing the robot, does). The check is
+off unless ``stall_timeout`` is given (the node gives its parameter; the ROS-free closed loop
+and benches, whose simulated wheels also stall against an obstacle, keep their behaviour).
+
 ``ODOMETRY_TABLE`` is the odometry node's parameter table (the robot rows come from
 follower_core.robot.ROBOT_TABLE), the one source of ``follower_drivers/config/odometry.yaml``.
 """
@@ -71,6 +81,10 @@ DEFAULT_SPEED_ESTIMATE = 'observer'
 DEFAULT_MOTOR_TIME_CONSTANT = 0.06      # s, the wheels' lag (the simulator's motors)
 # s: the motor driver stops the wheels after its command_timeout, so the observer assumes it too
 DEFAULT_WHEEL_COMMAND_TIMEOUT = defaults(MOTOR_TABLE)['command_timeout']
+# rad/s and s of the stalled-feedback check: 4 rad/s is 122 ticks/s at N = 192 (0.13 m/s of
+# rim), well above any motor's dead band; a second without one tick is then no quantisation.
+DEFAULT_STALL_SPEED = 4.0
+DEFAULT_STALL_TIMEOUT = 1.0
 
 # The odometry node's own parameters; every row is live (read where it is used, the velocity
 # window resized at once).
@@ -101,6 +115,13 @@ ODOMETRY_TABLE: Table = table(
     Param('tick_plausibility_margin', DEFAULT_TICK_PLAUSIBILITY_MARGIN,
           'a tick step beyond margin x max_wheel_speed x dt is rejected (not integrated, '
           'reported on diagnostics)', unit='1', low=1.0, high=100.0),
+    Param('stall_speed', DEFAULT_STALL_SPEED,
+          'a wheel commanded at least this fast whose counter does not move for stall_timeout '
+          'is a dead encoder or a blocked wheel', unit='rad/s', low=0.01, high=1000.0),
+    Param('stall_timeout', DEFAULT_STALL_TIMEOUT,
+          'a wheel commanded at stall_speed or faster without one tick for this long: readings '
+          'rejected (no odom, ERROR on diagnostics) until that wheel ticks again; 0 = off',
+          unit='s', low=0.0, high=60.0),
 )
 
 
@@ -162,7 +183,9 @@ class EncoderOdometry:
                  max_wheel_speed: float | None = None,
                  plausibility_margin: float = DEFAULT_TICK_PLAUSIBILITY_MARGIN,
                  speed_estimate: str = DEFAULT_SPEED_ESTIMATE,
-                 motor_time_constant: float = DEFAULT_MOTOR_TIME_CONSTANT) -> None:
+                 motor_time_constant: float = DEFAULT_MOTOR_TIME_CONSTANT,
+                 stall_speed: float = DEFAULT_STALL_SPEED,
+                 stall_timeout: float = 0.0) -> None:
         for name, value in (('wheel_radius', wheel_radius),
                             ('wheel_separation', wheel_separation)):
             if not (math.isfinite(value) and value > 0.0):
@@ -199,6 +222,24 @@ class EncoderOdometry:
         self.motor_time_constant = DEFAULT_MOTOR_TIME_CONSTANT
         self._wheel_command: tuple[float, float] | None = None
         self.set_speed_estimate(speed_estimate, motor_time_constant)
+        # Stalled feedback (module docstring): seconds each wheel has been commanded at
+        # stall_speed or faster without a tick, and whether it is latched as stalled.
+        self._stall_time = [0.0, 0.0]
+        self._stalled = [False, False]
+        self.set_stall_check(stall_speed, stall_timeout)
+
+    def set_stall_check(self, stall_speed: float, stall_timeout: float) -> None:
+        """The stalled-feedback limits (module docstring); timeout 0 turns the check off and
+        ends a latched fault."""
+        if not (math.isfinite(stall_speed) and stall_speed > 0.0):
+            raise ValueError(f'stall_speed must be positive and finite, got {stall_speed!r}')
+        if not (math.isfinite(stall_timeout) and stall_timeout >= 0.0):
+            raise ValueError(f'stall_timeout must be finite and >= 0, got {stall_timeout!r}')
+        self.stall_speed = float(stall_speed)
+        self.stall_timeout = float(stall_timeout)
+        if self.stall_timeout == 0.0:
+            self._stall_time = [0.0, 0.0]
+            self._stalled = [False, False]
 
     def set_speed_estimate(self, kind: str, motor_time_constant: float | None = None) -> None:
         """Choose the twist estimate ('observer' or 'ticks', see the module docstring) and the
@@ -304,6 +345,12 @@ class EncoderOdometry:
                 self._observer_primed = False     # the observer restarts from this reading
                 self._observe(ticks, math.nan)
                 return self._state
+        stalled = self._check_stall(steps, dt)
+        if stalled is not None:
+            self.last_fault = stalled
+            self._observer_primed = False
+            self._observe(ticks, math.nan)
+            return self._state
         d_left = self.metres_per_tick * steps[0]                           # eq. 16
         d_right = self.metres_per_tick * steps[1]                          # eq. 17
         d_centre = (d_right + d_left) / 2.0                                 # eq. 18
@@ -329,6 +376,30 @@ class EncoderOdometry:
             v, omega = observed
         self._state = OdometryState(x, y, wrap_angle(old.theta + d_theta), v, omega)
         return self._state
+
+    def _check_stall(self, steps: tuple[int, int], dt: float) -> str | None:
+        """Advance the stalled-feedback check by one interval; the fault, or None."""
+        if self.stall_timeout <= 0.0:
+            return None
+        command = self._wheel_command if self._wheel_command is not None else (0.0, 0.0)
+        usable = math.isfinite(dt) and dt > 0.0
+        for index, (step, speed) in enumerate(zip(steps, command)):
+            if step != 0:
+                self._stall_time[index] = 0.0
+                self._stalled[index] = False
+            elif abs(speed) >= self.stall_speed:
+                if usable:
+                    self._stall_time[index] += dt
+                if self._stall_time[index] >= self.stall_timeout:
+                    self._stalled[index] = True
+            else:
+                self._stall_time[index] = 0.0
+        wheels = [name for name, flag in zip(('left', 'right'), self._stalled) if flag]
+        if not wheels:
+            return None
+        return (f'{" and ".join(wheels)} wheel encoder: no tick for {self.stall_timeout:g} s '
+                f'while commanded at {self.stall_speed:g} rad/s or faster (encoder unplugged '
+                'or broken, or the wheel blocked): readings rejected until it ticks again')
 
     def _observe(self, ticks: tuple[int, int], dt: float) -> tuple[float, float] | None:
         """Feed the observer (when chosen); its (v, omega) once a command was given, or None.

@@ -301,3 +301,56 @@ def test_observer_survives_a_rejected_reading_and_bad_choices_are_refused():
         EncoderOdometry(R, L, N, BITS, speed_estimate='kalman')
     with pytest.raises(ValueError, match='finite'):
         odometry.set_wheel_command(math.nan, 0.0)
+
+
+def _stall_odometry(**kwargs) -> EncoderOdometry:
+    odometry = EncoderOdometry(R, L, N, 16, max_wheel_speed=32.0, stall_timeout=1.0, **kwargs)
+    odometry.update(1000, 1000, math.nan)
+    return odometry
+
+
+def test_a_commanded_wheel_whose_encoder_never_ticks_is_rejected_until_it_ticks():
+    """An unplugged encoder while the wheels are commanded at 8 rad/s (244 ticks/s): after
+    stall_timeout the readings are rejected and stay so once the wheels are stopped for want of
+    odometry; the first tick of that wheel ends it."""
+    odometry = _stall_odometry()
+    odometry.set_wheel_command(8.0, 8.0)
+    ticks_right = 1000
+    faults = []
+    for k in range(60):                                  # 1.2 s at 50 Hz
+        ticks_right += 5                                 # the right encoder works
+        odometry.update(1000, ticks_right, 0.02)
+        faults.append(odometry.last_fault)
+    assert faults[:45] == [None] * 45                    # under 1 s: no judgement yet
+    assert faults[-1] is not None and 'left wheel encoder: no tick' in faults[-1]
+    assert 'right' not in faults[-1]
+    pose = odometry.state
+    odometry.set_wheel_command(0.0, 0.0)                 # the controller stops the wheels
+    for _ in range(100):
+        odometry.update(1000, ticks_right, 0.02)
+        assert odometry.last_fault is not None and odometry.state == pose
+    odometry.update(1003, ticks_right, 0.02)             # the left wheel turned: it is back
+    assert odometry.last_fault is None and odometry.state != pose   # integrated again
+
+
+def test_no_stall_below_stall_speed_nor_while_both_wheels_tick_and_the_check_is_live():
+    odometry = _stall_odometry()
+    odometry.set_wheel_command(3.9, 3.9)                 # below 4 rad/s: may not overcome friction
+    for _ in range(200):
+        odometry.update(1000, 1000, 0.02)
+        assert odometry.last_fault is None
+    odometry.set_wheel_command(8.0, -8.0)
+    left = right = 1000
+    for _ in range(200):
+        left, right = left + 5, right - 5
+        odometry.update(left, right, 0.02)
+        assert odometry.last_fault is None
+    odometry.set_stall_check(4.0, 0.5)
+    for k in range(30):
+        odometry.update(left, right, 0.02)
+    assert 'left and right wheel encoder' in odometry.last_fault
+    odometry.set_stall_check(4.0, 0.0)                   # off: the latched fault ends
+    odometry.update(left, right, 0.02)
+    assert odometry.last_fault is None
+    with pytest.raises(ValueError, match='stall_timeout'):
+        odometry.set_stall_check(4.0, -1.0)

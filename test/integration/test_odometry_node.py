@@ -278,3 +278,41 @@ def test_with_wheel_commands_the_twist_is_the_observers_and_the_choice_is_live(
     assert all(abs(v / (TICK / 0.02) - round(v / (TICK / 0.02))) < 1e-6 for v in ticked)
     (bad,) = ros.set_parameters('/odometry', {'speed_estimate': 'kalman'})
     assert not bad.successful and 'observer' in bad.reason
+
+
+def test_an_encoder_that_never_ticks_while_its_wheel_is_commanded_stops_odom(
+        ros: RosHarness) -> None:
+    """An unplugged left encoder, both wheels commanded at 8 rad/s: after stall_timeout (1 s of
+    encoder stamps) no more odom (so pi_controller stops the wheels) and an ERROR naming the
+    wheel; the odom comes back when the left counter moves again."""
+    process, odom, diagnostics, encoders = _start(ros)
+    commands = ros.publisher('/wheel/command', JointState)
+    ros.wait_for_subscribers(commands)
+    t, right = 1.0, 0
+    _latch(ros, encoders, odom, t, 0)
+    for _ in range(75):                                   # 1.5 s of readings
+        commands.publish(_command(8.0, 8.0))
+        t += 0.02
+        right += 5                                        # 8 rad/s: 4.9 ticks per 20 ms
+        _send(ros, encoders, t, 0, right)
+    assert ros.spin_until(lambda: DiagnosticStatus.ERROR in _levels(diagnostics), 10.0), \
+        ros.process_outputs()
+    error = next(s for a in diagnostics for s in a.status if s.level == DiagnosticStatus.ERROR)
+    assert 'left wheel encoder: no tick' in error.message, error.message
+    last = max(_seconds(m) for m in odom)
+    assert 1.9 < last < 2.1, last                         # odom ended after 1 s of no ticks
+    for _ in range(25):                                   # the wheels stopped: still faulted
+        commands.publish(_command(0.0, 0.0))
+        t += 0.02
+        _send(ros, encoders, t, 0, right)
+    ros.spin_for(0.2)
+    assert max(_seconds(m) for m in odom) == last
+    stamp = {'t': t}
+
+    def resumed() -> bool:                                # the left wheel turned by hand
+        stamp['t'] += 0.02
+        encoders.publish(_encoders(stamp['t'], 4, right))
+        return max(_seconds(m) for m in odom) > t
+    assert ros.spin_until(resumed, 10.0), ros.process_outputs()
+    assert _levels(diagnostics)[-1] == DiagnosticStatus.OK
+    assert process.output().count('no tick') == 1, process.output()
