@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable, Mapping
 
 # HC-SR04 datasheet: 2 cm .. 4 m, a >= 10 us trigger pulse, >= 60 ms between measurements so
 # that an echo of the previous ping is not taken for the next one.
@@ -193,6 +194,22 @@ def parse_pin(text: str) -> tuple[str, int | str]:
         raise ValueError(f'GPIO pin {text!r} must be CHIP:LINE, e.g. gpiochip0:23')
     path = chip if chip.startswith('/') else f'/dev/{chip}'
     return path, int(line) if line.isdigit() else line
+
+
+def check_distinct(pins: Mapping[str, str], parse: Callable[[str], tuple[str, int | str]],
+                   kind: str = 'GPIO line') -> None:
+    """Refuse a wiring that names one line (or PWM channel) for two roles (empty ones are
+    unused): a board file's typo would otherwise make one request fail as "busy", or merge two
+    roles into one line. ValueError naming both parameters."""
+    seen: dict[tuple[str, int | str], str] = {}
+    for role, text in pins.items():
+        if not text:
+            continue
+        key = parse(text)
+        if key in seen:
+            raise ValueError(f'{seen[key]} and {role} are the same {kind} ({text}): '
+                             'each needs its own')
+        seen[key] = role
 
 
 def parse_pwm(text: str) -> tuple[str, int]:

@@ -16,6 +16,7 @@ from follower_core.hardware import DutyMap
 from follower_drivers.backends import BackendUnavailable
 from follower_drivers.hw import fake
 from follower_drivers.hw.encoder import EqepEncoders, GpioEncoders
+from follower_drivers.hw.factory import make_sonar
 from follower_drivers.hw.motor import HBridgeMotors
 from follower_drivers.hw.pwm import SysfsPwm
 from follower_drivers.hw.sonar import GpioSonarPair, HcSr04
@@ -112,6 +113,26 @@ def test_missing_chip_and_permission_denied_say_what_to_do(chip):
                                                  'the user to the gpio group'):
         GpioSonarPair(fake, {**SONAR_PINS, 'right_echo_pin': 'gpiochip1:3'})
     assert not chip.requested, 'the lines of the first sensor were not released'
+
+
+def test_a_line_held_by_another_program_is_named_with_what_to_do(chip):
+    other = fake.request_lines(CHIP, {8: fake.LineSettings()})      # e.g. spi0 CS0 on BCM 8
+    try:
+        with pytest.raises(BackendUnavailable, match=r'right sonar echo gpiochip0:8: line 8 of '
+                           r'/dev/gpiochip0 is in use by another program.*gpioinfo'):
+            GpioSonarPair(fake, SONAR_PINS)
+    finally:
+        other.release()
+    assert not chip.requested, 'the lines requested before the busy one were not released'
+
+
+def test_a_wiring_that_names_one_line_twice_is_refused_naming_both(chip):
+    with pytest.raises(ValueError, match='left_echo_pin and right_trigger_pin are the same '
+                                         'GPIO line'):
+        make_sonar('fake', {**SONAR_PINS, 'right_trigger_pin': '/dev/gpiochip0:24',
+                            'rate': 10.0, 'temperature': 20.0, 'echo_timeout': 0.05,
+                            'min_ping_interval': 0.06})
+    assert not chip.requested
 
 
 # -- motors ---------------------------------------------------------------------------------

@@ -108,6 +108,15 @@ def test_a_pwm_that_cannot_be_written_stops_the_node_before_it_drives(ros: RosHa
     assert tree.read('pwmchip0', 0)['enable'] == 0               # the left output is off
 
 
+def test_a_board_file_that_uses_a_line_twice_stops_the_node_in_one_line(ros: RosHarness):
+    tree = _pwm_tree(ros.tmp_path)
+    process = _motor_driver(ros, pwm_sysfs_root=str(tree.root), right_in1='gpiochip0:6')
+    assert process.wait(timeout=20.0) == 1, process.output()
+    assert 'left_in2 and right_in1 are the same GPIO line' in process.output()
+    assert 'Traceback' not in process.output(), process.output()
+    assert tree.read('pwmchip0', 0)['enable'] == 0 and tree.read('pwmchip0', 1)['enable'] == 0
+
+
 def test_a_pwm_write_error_while_driving_zeroes_the_outputs_and_exits_1(ros: RosHarness):
     tree = _pwm_tree(ros.tmp_path)
     command = ros.publisher('/wheel/command', JointState)

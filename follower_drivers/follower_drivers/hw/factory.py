@@ -16,7 +16,7 @@ import tempfile
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from follower_core.hardware import DutyMap, parse_pin, parse_pwm
+from follower_core.hardware import DutyMap, check_distinct, parse_pin, parse_pwm
 from follower_drivers.hw import fake
 from follower_drivers.hw.encoder import EqepEncoders, GpioEncoders
 from follower_drivers.hw.gpio import real_gpio_library
@@ -48,6 +48,7 @@ def make_sonar(backend: str, values: Mapping[str, Any],
                report: Callable[[str], None] | None = None) -> GpioSonarPair:
     """The HC-SR04 pair on real (``gpio``) or fake (``fake``) lines."""
     pins = {name: values[name] for name in SONAR_PINS}
+    check_distinct(pins, parse_pin)
     if backend == 'fake':
         gpio: Any = fake
         distances = os.environ.get(FAKE_SONAR_ENV, '1.0,1.5').split(',')
@@ -117,6 +118,12 @@ class FakeAwareMotors(HBridgeMotors):
 def make_motors(backend: str, values: Mapping[str, Any]) -> HBridgeMotors:
     """Motors and encoders on real (``gpio``) or fake (``fake``) devices."""
     pwm, pins = motor_pins(values)
+    check_distinct(pwm, parse_pwm, 'PWM channel')
+    encoder_lines = {f'{side}_encoder_{ch}': values[f'{side}_encoder_{ch}']
+                     for side in ('left', 'right') for ch in ('a', 'b')} \
+        if values['encoder_type'] != 'eqep' else {}
+    check_distinct({**{'standby_pin' if k == 'standby' else k: v for k, v in pins.items()},
+                    **encoder_lines}, parse_pin)
     root = values['pwm_sysfs_root']
     rig_folder = None
     tree = None

@@ -7,6 +7,7 @@ The backends never import ``gpiod`` themselves: they get a *GPIO library* object
 """
 from __future__ import annotations
 
+import errno
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -55,9 +56,16 @@ def request_lines(gpio: Any, chip: str, config: Mapping[int | str, Any],
         raise BackendUnavailable(f'{what}: permission denied on {chip}: {PERMISSION_HINT}') \
             from exc
     except (OSError, ValueError) as exc:
-        # EBUSY: another program (or a kernel driver) holds the line; EINVAL: no such line.
-        raise BackendUnavailable(f'{what}: cannot request lines {sorted(map(str, config))} '
-                                 f'of {chip}: {exc}') from exc
+        lines = sorted(map(str, config))
+        if getattr(exc, 'errno', None) == errno.EBUSY:
+            raise BackendUnavailable(
+                f'{what}: line {", ".join(lines)} of {chip} is in use by another program, '
+                'another follower node or a kernel driver (gpioinfo shows its consumer; on a '
+                'Raspberry Pi, dtparam=spi=on takes BCM 7-11 and i2c takes 2-3): free it or '
+                'choose another line in the board file') from exc
+        # EINVAL: no such line on the chip; ValueError: an unknown line name.
+        raise BackendUnavailable(f'{what}: cannot request lines {lines} of {chip}: {exc} '
+                                 '(gpioinfo lists the lines of each chip)') from exc
 
 
 def output_settings(gpio: Any) -> Any:
