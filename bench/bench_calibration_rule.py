@@ -11,6 +11,7 @@ Usage: python bench/bench_calibration_rule.py
 """
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -43,6 +44,7 @@ def limits(pixels: np.ndarray, hue_p: float, s_p: float, v_p: float) -> dict[str
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()
     cv2.setNumThreads(1)
     photos = real.load_stills(real.STILLS)
     sources = sorted({p.source for p in photos})

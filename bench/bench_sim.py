@@ -11,6 +11,7 @@ Run: cd /work/main && source scripts/env.sh && python bench/bench_sim.py
 """
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import platform
@@ -59,6 +60,7 @@ def chase(world: World, sonar: tuple[float, float] = (math.inf, math.inf)) -> No
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()
     RESULTS.mkdir(parents=True, exist_ok=True)
     world = World(load_scenario('env1'))
     world.set_wheel_command(8.0, 8.5)

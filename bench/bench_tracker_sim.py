@@ -11,6 +11,7 @@ Saves bench/results/tracker_sim.json. Usage: python bench/bench_tracker_sim.py
 """
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -47,6 +48,7 @@ class _Recording(BallDetector):
 
 
 def main() -> None:
+    argparse.ArgumentParser(description=__doc__.split('\n\n')[0]).parse_args()
     closed_loop.BallDetector = _Recording  # the loop builds its detector by this name
     results = {'tracker_params': TrackerParams().to_dict(), 'scenarios': {}}
     for scenario in SCENARIOS:

@@ -11,6 +11,7 @@ duration is over (or on Ctrl-C); its summary (JSON) and a top-down video land in
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import sys
 import time
@@ -22,11 +23,21 @@ from follower_bringup.launch_options import (add_launch_options, apply_launch_op
 from follower_bringup.process_launcher import EXIT_OK, LaunchError, Launcher
 
 
+def shipped_scenarios() -> list[str]:
+    """The names follower_core.sim.list_scenarios() gives (the YAML files of
+    follower_core/scenarios), found without importing the simulator (numpy, OpenCV) into the
+    launcher."""
+    spec = importlib.util.find_spec('follower_core')
+    folders = list(spec.submodule_search_locations or []) if spec else []
+    return sorted({path.stem for folder in folders
+                   for path in Path(folder, 'scenarios').glob('*.yaml')})
+
+
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog='sim', description=__doc__.split('\n\n')[0])
     parser.add_argument('--scenario', default='env1',
-                        help='shipped scenario name (env1, env2, env3, sudden_obstacle, '
-                             'transparent_obstacle, ball_behind_obstacle) or a YAML path')
+                        help=f'shipped scenario name ({", ".join(shipped_scenarios())}) or a '
+                             'YAML path')
     parser.add_argument('--real-time-factor', type=float, default=1.0,
                         help='simulated seconds per wall second (default 1.0)')
     parser.add_argument('--seed', type=int, default=-1, help='-1: the scenario\'s own seed')

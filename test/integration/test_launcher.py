@@ -110,6 +110,16 @@ def test_unknown_or_bad_options_are_refused_with_usage_and_start_nothing(
     assert '[launcher] started' not in output, output
 
 
+def test_sim_help_names_every_shipped_scenario(ros: RosHarness) -> None:
+    from follower_core.sim import list_scenarios
+    launcher = ros.start('follower_bringup', 'sim', args=('--help',))
+    assert launcher.wait(timeout=30.0) == 0, launcher.output()
+    text = ' '.join(launcher.output().split())           # argparse wraps the lines
+    names = list_scenarios()
+    assert 'square' in names
+    assert f'shipped scenario name ({", ".join(names)}) or a YAML path' in text, text
+
+
 @pytest.mark.parametrize('at_once', [False, True])
 def test_sim_duration_ends_the_run_after_that_much_simulated_time(ros: RosHarness,
                                                                   at_once: bool) -> None:

@@ -1,0 +1,23 @@
+"""`python bench/<name>.py --help` prints the usage and measures nothing: these benches took no
+arguments and ran in full on --help, overwriting their saved figures in bench/results/."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+RESULTS = ROOT / 'bench' / 'results'
+
+
+@pytest.mark.parametrize('name', ['bench_sim', 'bench_calibration_rule', 'bench_tracker_sim'])
+def test_help_prints_the_usage_and_writes_no_result(name: str) -> None:
+    before = {path: path.stat().st_mtime_ns for path in RESULTS.rglob('*') if path.is_file()}
+    done = subprocess.run([sys.executable, str(ROOT / 'bench' / f'{name}.py'), '--help'],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith(f'usage: {name}.py'), done.stdout
+    after = {path: path.stat().st_mtime_ns for path in RESULTS.rglob('*') if path.is_file()}
+    assert after == before
