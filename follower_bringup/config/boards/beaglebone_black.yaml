@@ -43,7 +43,7 @@ motor_driver:
     encoder_type: eqep            # the AM335x counts quadrature in hardware (no CPU load);
     # eQEP1/2 share pins with the HDMI framer: disable_uboot_overlay_video=1 in /boot/uEnv.txt.
     # The counterN numbers follow the probe order (`cat /sys/bus/counter/devices/*/name`).
-    left_eqep_path: /sys/bus/counter/devices/counter1/count0/count   # eQEP1: P8_33 (A), P8_35 (B)
+    left_eqep_path: /sys/bus/counter/devices/counter1/count0/count   # eQEP1: P8_35 (A), P8_33 (B)
     right_eqep_path: /sys/bus/counter/devices/counter2/count0/count  # eQEP2: P8_41 (A), P8_42 (B)
     right_encoder_inverted: true  # mirrored motor: its encoder counts down going forward
 ball_detector:
