@@ -357,7 +357,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--mlp-model', default=None,
                         help='model JSON of the mlp policies (default: the shipped '
                              'default_planner.json), e.g. a candidate of bench_retraining.py')
-    parser.add_argument('--replay', default=None, help='policy:scenario:seed[:time_step]')
+    parser.add_argument('--replay', default=None,
+                        help='policy:scenario:seed[:time_step]: run that one again and print '
+                             'its result (exit status 0 if it succeeds, 3 if it fails; no file '
+                             'is written)')
     parser.add_argument('--ros', action='store_true', help='with --replay: through ROS')
     parser.add_argument('--out', type=Path, default=None,
                         help='JSON path (default bench/results/benchmark.json, '
