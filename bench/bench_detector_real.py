@@ -347,6 +347,10 @@ def main(argv: list[str] | None = None) -> dict:
     if args.output is None:
         args.output = RESULTS / f'detector_real_{args.split}.json'
     cv2.setNumThreads(1)
+    if not (args.stills / 'images.csv').is_file():
+        parser.error(f'no real_stills folder at {args.stills} (images.csv missing): the photos '
+                     'are in ../shared/reference/real_stills; --stills test/data/real_stills '
+                     'runs on the committed subset')
     photos = load_stills(args.stills)
     sources = sorted({p.source for p in photos})
     limits = {}

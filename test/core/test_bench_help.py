@@ -21,3 +21,13 @@ def test_help_prints_the_usage_and_writes_no_result(name: str) -> None:
     assert done.stdout.startswith(f'usage: {name}.py'), done.stdout
     after = {path: path.stat().st_mtime_ns for path in RESULTS.rglob('*') if path.is_file()}
     assert after == before
+
+
+def test_the_real_photo_bench_without_its_photos_says_where_they_are(tmp_path: Path) -> None:
+    """A fresh clone has no ../shared: one usage line naming the folder, not a traceback."""
+    done = subprocess.run([sys.executable, str(ROOT / 'bench' / 'bench_detector_real.py'),
+                           '--stills', str(tmp_path), '--output', str(tmp_path / 'out.json')],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert done.returncode == 2, done.stderr
+    assert f'no real_stills folder at {tmp_path}' in done.stderr
+    assert 'Traceback' not in done.stderr and not (tmp_path / 'out.json').exists()
