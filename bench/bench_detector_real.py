@@ -103,6 +103,10 @@ def fit_size(width: int, height: int) -> tuple[float, tuple[int, int]]:
 def load_stills(folder: Path, splits: tuple[str, ...] | None = None) -> list[Photo]:
     """The photos of a real_stills-layout folder, fitted inside 320x240, with split labels;
     with ``splits``, only the photos of those splits are read (the others never are)."""
+    if not (folder / 'images.csv').is_file():
+        raise SystemExit(f'no real_stills folder at {folder} (images.csv missing): the photos '
+                         'are in ../shared/reference/real_stills; --stills '
+                         'test/data/real_stills runs on the committed subset')
     with open(folder / 'images.csv', newline='') as handle:
         rows = list(csv.DictReader(handle))
     known = {(r['source'], r['file']) for r in rows}
@@ -347,10 +351,6 @@ def main(argv: list[str] | None = None) -> dict:
     if args.output is None:
         args.output = RESULTS / f'detector_real_{args.split}.json'
     cv2.setNumThreads(1)
-    if not (args.stills / 'images.csv').is_file():
-        parser.error(f'no real_stills folder at {args.stills} (images.csv missing): the photos '
-                     'are in ../shared/reference/real_stills; --stills test/data/real_stills '
-                     'runs on the committed subset')
     photos = load_stills(args.stills)
     sources = sorted({p.source for p in photos})
     limits = {}

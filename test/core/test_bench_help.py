@@ -24,10 +24,11 @@ def test_help_prints_the_usage_and_writes_no_result(name: str) -> None:
 
 
 def test_the_real_photo_bench_without_its_photos_says_where_they_are(tmp_path: Path) -> None:
-    """A fresh clone has no ../shared: one usage line naming the folder, not a traceback."""
+    """A fresh clone has no ../shared: one line naming the folder, not a traceback (the
+    benches that share its photo loader, bench_detector_dropped and _fallback, say the same)."""
     done = subprocess.run([sys.executable, str(ROOT / 'bench' / 'bench_detector_real.py'),
                            '--stills', str(tmp_path), '--output', str(tmp_path / 'out.json')],
                           capture_output=True, text=True, timeout=120, cwd=ROOT)
-    assert done.returncode == 2, done.stderr
+    assert done.returncode == 1, done.stderr
     assert f'no real_stills folder at {tmp_path}' in done.stderr
     assert 'Traceback' not in done.stderr and not (tmp_path / 'out.json').exists()
