@@ -83,7 +83,14 @@ def test_robot_graph_on_fake_devices_runs_and_stops_with_the_motors_off(
                           or abs(odom[-1].pose.pose.orientation.z) > 0.01, 30.0), \
         process.output()
     if single_process:
-        assert _children(process.popen.pid) == [], 'compose started other processes'
+        # The one process holds every node; its only child is motor_driver's PWM guard, a
+        # small process without ROS that turns the PWM off if this one is killed.
+        children = {child: Path(f'/proc/{child}/cmdline').read_bytes().split(b'\0')
+                    for child in _children(process.popen.pid)}
+        assert [c for c, argv in children.items()
+                if b'follower_drivers.hw.pwm_guard' not in argv] == [], \
+            f'compose started other processes: {children}'
+        assert len(children) == 1, children
         maps = Path(f'/proc/{process.popen.pid}/maps').read_text()
         assert 'librcl' in maps and 'torch' not in maps     # numpy inference only
     status = process.interrupt(timeout=30.0)
