@@ -79,7 +79,7 @@ def _find_shared() -> Path:
 STILLS = _find_shared() / 'real_stills'
 RESULTS = ROOT / 'bench' / 'results'
 TEST_LIMITS = ROOT / 'test' / 'data' / 'real_stills' / 'hsv_limits.json'
-FRAME_W, FRAME_H = 320, 240
+FRAME_W, FRAME_H = DetectorParams().frame_size   # the frame every detector is given
 CALIBRATION_FRACTION = 0.3
 
 

@@ -1,7 +1,7 @@
 """How often stopping a graph hangs: short `sim` runs, each ended by its scenario, repeated.
 
 Once sim_world ends a run, the launcher stops the other four processes. A process that has not
-exited 10 s after its SIGINT is a hang (the launcher prints "still running after SIGINT"); the
+exited STOP_TIMEOUT (10 s) after its SIGINT is a hang (the launcher says so: STILL_RUNNING); the
 bench then saves that process's threads (``gdb -batch -ex 'thread apply all bt'`` where gdb
 exists) and lets the launcher escalate. Fast DDS 2.14 can deadlock a participant's destruction
 against discovery callbacks of peers leaving at the same moment (docs/ARCHITECTURE.md,
@@ -31,10 +31,13 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from follower_bringup.process_launcher import STILL_RUNNING
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / 'bench' / 'results'
 SIM = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'sim'
-HUNG = re.compile(r'\[launcher\] (.+) still running after SIGINT')
+HUNG = re.compile(r'\[launcher\] ' + re.escape(STILL_RUNNING).replace(
+    re.escape('{name}'), '(.+)').replace(re.escape('{signal}'), 'SIGINT'))
 STARTED = re.compile(r'\[launcher\] started (\S+) \(pid (\d+)\)')
 SCENARIO = 'transparent_obstacle'
 KINDS = (('--real-time-factor', '2.0', '--duration', '6'),

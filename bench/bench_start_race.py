@@ -24,11 +24,12 @@ import tempfile
 import time
 from pathlib import Path
 
+from follower_core.sim.evaluation import END_AT_REST
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / 'bench' / 'results'
 SIM = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'sim'
 FAILED_LOGS = RESULTS / 'start_race_failed'
-END_AT_REST = 3.0          # as test/integration/test_follow_scenarios.py
 
 
 def one_run(scenario: str, hold: bool, domain: int, work: Path) -> dict:

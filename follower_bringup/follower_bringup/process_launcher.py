@@ -32,6 +32,7 @@ EXIT_NODE_FAILED = 1
 
 _PR_SET_PDEATHSIG = 1
 STOP_TIMEOUT = 10.0   # s a process gets after each stop signal before the next one
+STILL_RUNNING = '{name} still running after {signal}; escalating'   # said on each escalation
 
 
 @dataclasses.dataclass
@@ -217,8 +218,8 @@ class Launcher:
                 return
             except subprocess.TimeoutExpired:
                 if escalation != signal.SIGKILL:
-                    self.say(f'{name} still running after '
-                             f'{signal.Signals(escalation).name}; escalating')
+                    self.say(STILL_RUNNING.format(name=name,
+                                                  signal=signal.Signals(escalation).name))
 
     def run(self) -> int:
         """Start the graph, wait for the end, stop everything; return the exit status."""

@@ -12,12 +12,12 @@ import json
 import math
 
 import pytest
+from follower_core.sim.evaluation import END_AT_REST
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Bool
 
 from conftest import RosHarness
 
-END_AT_REST = 3.0      # s at rest at the stopped ball that end a run (the rest is idle time)
 SCENARIOS = ['env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
              'ball_behind_obstacle']
 

@@ -14,6 +14,7 @@ from typing import Any
 REACH_DISTANCE = 0.6   # m, base_link to ball centre: "ball reached"
 REST_SPEED = 0.03      # m/s, |true forward speed| below this counts as at rest
 REST_TURN_RATE = 0.1   # rad/s, |true yaw rate| below this counts as at rest
+END_AT_REST = 3.0      # s at rest at the stopped ball that end a follow run early (tests, benches)
 
 
 def ball_reached(distance: float) -> bool:
