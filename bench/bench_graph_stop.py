@@ -8,8 +8,8 @@ against discovery callbacks of peers leaving at the same moment (docs/ARCHITECTU
 "Stopping a graph"); the launcher stops its processes one at a time against it.
 
 Runs alternate between a short run at twice real time (``--duration 6``) and the follow tests'
-run (real time, ``--end-at-rest 3``), on transparent_obstacle, ``--parallel`` graphs at once
-(each on its own ROS domain), so the machine is as loaded as by the test suite.
+run (real time, ``--end-at-rest`` END_AT_REST), on transparent_obstacle, ``--parallel`` graphs
+at once (each on its own ROS domain), so the machine is as loaded as by the test suite.
 
 Saves bench/results/graph_stop_<label>.json (per run: launcher status, hung processes, wall
 time) and the thread dumps beside it. Needs the built workspace (`source scripts/env.sh`).
@@ -32,6 +32,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from follower_bringup.process_launcher import STILL_RUNNING
+from follower_core.sim.evaluation import END_AT_REST
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / 'bench' / 'results'
@@ -41,7 +42,7 @@ HUNG = re.compile(r'\[launcher\] ' + re.escape(STILL_RUNNING).replace(
 STARTED = re.compile(r'\[launcher\] started (\S+) \(pid (\d+)\)')
 SCENARIO = 'transparent_obstacle'
 KINDS = (('--real-time-factor', '2.0', '--duration', '6'),
-         ('--real-time-factor', '1.0', '--end-at-rest', '3.0'))   # as test_follow_scenarios
+         ('--real-time-factor', '1.0', '--end-at-rest', str(END_AT_REST)))   # the follow tests'
 
 
 def one_run(index: int, domain: int, work: Path, dumps: Path) -> dict:
