@@ -117,9 +117,10 @@ def test_tick_sequence_of_a_line_and_a_turn_gives_the_pose(ros: RosHarness,
     assert 'bad wheel/encoders message skipped' in process.output()
 
 
-def _start(ros: RosHarness):
+def _start(ros: RosHarness, **params):
     process = ros.start('follower_drivers', 'odometry', with_robot_yaml=True,
-                        param_files=(package_config('follower_drivers', 'odometry.yaml'),))
+                        param_files=(package_config('follower_drivers', 'odometry.yaml'),),
+                        params=params or None)
     odom = ros.subscribe('/odom', Odometry)
     diagnostics = ros.subscribe('/diagnostics', DiagnosticArray)
     encoders = ros.publisher('/wheel/encoders', JointState, qos_profile_sensor_data)
@@ -284,8 +285,9 @@ def test_an_encoder_that_never_ticks_while_its_wheel_is_commanded_stops_odom(
         ros: RosHarness) -> None:
     """An unplugged left encoder, both wheels commanded at 8 rad/s: after stall_timeout (1 s of
     encoder stamps) no more odom (so pi_controller stops the wheels) and an ERROR naming the
-    wheel; the odom comes back when the left counter moves again."""
-    process, odom, diagnostics, encoders = _start(ros)
+    wheel; the odom comes back when the left counter moves again. (The wall-clock command
+    timeout is long here, so a stall of a loaded machine cannot age the command.)"""
+    process, odom, diagnostics, encoders = _start(ros, wheel_command_timeout=5.0)
     commands = ros.publisher('/wheel/command', JointState)
     ros.wait_for_subscribers(commands)
     t, right = 1.0, 0
@@ -314,5 +316,5 @@ def test_an_encoder_that_never_ticks_while_its_wheel_is_commanded_stops_odom(
         encoders.publish(_encoders(stamp['t'], 4, right))
         return max(_seconds(m) for m in odom) > t
     assert ros.spin_until(resumed, 10.0), ros.process_outputs()
-    assert _levels(diagnostics)[-1] == DiagnosticStatus.OK
+    assert ros.spin_until(lambda: _levels(diagnostics)[-1] == DiagnosticStatus.OK, 10.0)
     assert process.output().count('no tick') == 1, process.output()
