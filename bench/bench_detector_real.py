@@ -79,7 +79,7 @@ def _find_shared() -> Path:
 STILLS = _find_shared() / 'real_stills'
 RESULTS = ROOT / 'bench' / 'results'
 TEST_LIMITS = ROOT / 'test' / 'data' / 'real_stills' / 'hsv_limits.json'
-FRAME_W, FRAME_H = 320, 240
+FRAME_W, FRAME_H = DetectorParams().frame_size   # the frame every detector is given
 CALIBRATION_FRACTION = 0.3
 
 
@@ -103,6 +103,10 @@ def fit_size(width: int, height: int) -> tuple[float, tuple[int, int]]:
 def load_stills(folder: Path, splits: tuple[str, ...] | None = None) -> list[Photo]:
     """The photos of a real_stills-layout folder, fitted inside 320x240, with split labels;
     with ``splits``, only the photos of those splits are read (the others never are)."""
+    if not (folder / 'images.csv').is_file():
+        raise SystemExit(f'no real_stills folder at {folder} (images.csv missing): the photos '
+                         'are in ../shared/reference/real_stills; --stills '
+                         'test/data/real_stills runs on the committed subset')
     with open(folder / 'images.csv', newline='') as handle:
         rows = list(csv.DictReader(handle))
     known = {(r['source'], r['file']) for r in rows}

@@ -1,15 +1,15 @@
 """How often stopping a graph hangs: short `sim` runs, each ended by its scenario, repeated.
 
 Once sim_world ends a run, the launcher stops the other four processes. A process that has not
-exited 10 s after its SIGINT is a hang (the launcher prints "still running after SIGINT"); the
+exited STOP_TIMEOUT (10 s) after its SIGINT is a hang (the launcher says so: STILL_RUNNING); the
 bench then saves that process's threads (``gdb -batch -ex 'thread apply all bt'`` where gdb
 exists) and lets the launcher escalate. Fast DDS 2.14 can deadlock a participant's destruction
 against discovery callbacks of peers leaving at the same moment (docs/ARCHITECTURE.md,
 "Stopping a graph"); the launcher stops its processes one at a time against it.
 
 Runs alternate between a short run at twice real time (``--duration 6``) and the follow tests'
-run (real time, ``--end-at-rest 3``), on transparent_obstacle, ``--parallel`` graphs at once
-(each on its own ROS domain), so the machine is as loaded as by the test suite.
+run (real time, ``--end-at-rest`` END_AT_REST), on transparent_obstacle, ``--parallel`` graphs
+at once (each on its own ROS domain), so the machine is as loaded as by the test suite.
 
 Saves bench/results/graph_stop_<label>.json (per run: launcher status, hung processes, wall
 time) and the thread dumps beside it. Needs the built workspace (`source scripts/env.sh`).
@@ -31,14 +31,18 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from follower_bringup.process_launcher import STILL_RUNNING
+from follower_core.sim.evaluation import END_AT_REST
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / 'bench' / 'results'
 SIM = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'sim'
-HUNG = re.compile(r'\[launcher\] (.+) still running after SIGINT')
+HUNG = re.compile(r'\[launcher\] ' + re.escape(STILL_RUNNING).replace(
+    re.escape('{name}'), '(.+)').replace(re.escape('{signal}'), 'SIGINT'))
 STARTED = re.compile(r'\[launcher\] started (\S+) \(pid (\d+)\)')
 SCENARIO = 'transparent_obstacle'
 KINDS = (('--real-time-factor', '2.0', '--duration', '6'),
-         ('--real-time-factor', '1.0', '--end-at-rest', '3.0'))   # as test_follow_scenarios
+         ('--real-time-factor', '1.0', '--end-at-rest', str(END_AT_REST)))   # the follow tests'
 
 
 def one_run(index: int, domain: int, work: Path, dumps: Path) -> dict:

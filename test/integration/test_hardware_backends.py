@@ -3,7 +3,11 @@ timestamped edges and a fake /sys/class/pwm tree in a temporary folder."""
 from __future__ import annotations
 
 import math
+import os
 import shutil
+import signal
+import subprocess
+import sys
 import time
 
 import pytest
@@ -12,6 +16,7 @@ from follower_core.hardware import DutyMap
 from follower_drivers.backends import BackendUnavailable
 from follower_drivers.hw import fake
 from follower_drivers.hw.encoder import EqepEncoders, GpioEncoders
+from follower_drivers.hw.factory import make_sonar
 from follower_drivers.hw.motor import HBridgeMotors
 from follower_drivers.hw.pwm import SysfsPwm
 from follower_drivers.hw.sonar import GpioSonarPair, HcSr04
@@ -110,6 +115,26 @@ def test_missing_chip_and_permission_denied_say_what_to_do(chip):
     assert not chip.requested, 'the lines of the first sensor were not released'
 
 
+def test_a_line_held_by_another_program_is_named_with_what_to_do(chip):
+    other = fake.request_lines(CHIP, {8: fake.LineSettings()})      # e.g. spi0 CS0 on BCM 8
+    try:
+        with pytest.raises(BackendUnavailable, match=r'right sonar echo gpiochip0:8: line 8 of '
+                           r'/dev/gpiochip0 is in use by another program.*gpioinfo'):
+            GpioSonarPair(fake, SONAR_PINS)
+    finally:
+        other.release()
+    assert not chip.requested, 'the lines requested before the busy one were not released'
+
+
+def test_a_wiring_that_names_one_line_twice_is_refused_naming_both(chip):
+    with pytest.raises(ValueError, match='left_echo_pin and right_trigger_pin are the same '
+                                         'GPIO line'):
+        make_sonar('fake', {**SONAR_PINS, 'right_trigger_pin': '/dev/gpiochip0:24',
+                            'rate': 10.0, 'temperature': 20.0, 'echo_timeout': 0.05,
+                            'min_ping_interval': 0.06})
+    assert not chip.requested
+
+
 # -- motors ---------------------------------------------------------------------------------
 
 def _tree(tmp_path, channels=2, exported=True):
@@ -193,6 +218,42 @@ def test_a_pwm_that_cannot_be_written_at_start_fails_before_driving(chip, tmp_pa
         _l298n(tmp_path, tree)
     assert tree.read('pwmchip0', 0)['enable'] == 0
     assert not chip.requested
+
+
+def test_the_pwm_guard_turns_the_outputs_off_when_its_process_is_killed(chip, tmp_path):
+    tree = _tree(tmp_path)
+    script = ('import os, signal, sys\n'
+              'from follower_core.hardware import DutyMap\n'
+              'from follower_drivers.hw import fake\n'
+              'from follower_drivers.hw.motor import HBridgeMotors\n'
+              'fake.add_chip("/dev/gpiochip0")\n'
+              f'motors = HBridgeMotors(fake, bridge="l298n", pwm_root={str(tree.root)!r}, '
+              'pwm_frequency=20000.0, pwm={"left_pwm": "pwmchip0:0", "right_pwm": '
+              f'"pwmchip0:1"}}, pins={L298N_PINS!r}, duty_map=DutyMap(32.0, 1.0, 0.2, 0.8))\n'
+              'motors.set_wheel_velocity(32.0, -16.5)\n'
+              'print("driving", flush=True)\n'
+              'sys.stdin.read()\n')
+    child = subprocess.Popen([sys.executable, '-c', script], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout.readline().strip() == 'driving'
+        assert tree.read('pwmchip0', 0) == {'period': 50000, 'duty_cycle': 40000, 'enable': 1}
+        os.kill(child.pid, signal.SIGKILL)
+        child.wait(timeout=10.0)
+        off = {'period': 50000, 'duty_cycle': 0, 'enable': 0}
+        assert _wait(lambda: all(tree.read('pwmchip0', c) == off for c in (0, 1))), \
+            [tree.read('pwmchip0', c) for c in (0, 1)]
+    finally:
+        child.kill()
+        child.wait()
+
+
+def test_closing_the_motors_ends_their_pwm_guard(chip, tmp_path):
+    motors = _l298n(tmp_path, _tree(tmp_path))
+    guard = motors.guard.process
+    assert guard.poll() is None
+    motors.close()
+    assert guard.poll() is not None and guard.returncode == 0
 
 
 def test_pwm_export_and_a_missing_chip(tmp_path):
