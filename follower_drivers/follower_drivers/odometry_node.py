@@ -26,8 +26,9 @@ Bad feedback never reaches odom:
   with an OK status when plausible readings return (``follower_ros.diagnostics.StatusReporter``:
   on every change, otherwise once a second, so the current state is always on the topic);
 - so is a wheel commanded at ``stall_speed`` or faster whose counter has not moved for
-  ``stall_timeout`` (a dead encoder or a blocked wheel), until that wheel ticks again: the
-  pi_controller, without odom, stops the wheels after its odom_timeout.
+  ``stall_timeout`` (a dead encoder or a blocked wheel), until that wheel ticks or is no longer
+  commanded: the pi_controller, without odom, stops the wheels after its odom_timeout, and its
+  ResponseWatch holds them until the robot is asked to rest.
 
 Parameters: follower_core.odometry.ODOMETRY_TABLE plus the robot rows of ROBOT_TABLE, all live
 except the geometry (read-only).

@@ -50,9 +50,14 @@ Stalled feedback: a wheel commanded at ``stall_speed`` or faster (the observer's
 whose counter has not moved for ``stall_timeout`` s is an unplugged or broken encoder, or a
 blocked wheel: either way the counters no longer say what the wheel does, and a controller fed
 with a zero speed would wind up its command. From then on the readings are rejected as above
-(:attr:`EncoderOdometry.last_fault` names the wheel) until that wheel's counter moves again,
-whatever the command does meanwhile (a consumer that stops the wheels for want of odometry
-does not end the fault by itself; turning the wheel, or pushing the robot, does). The check is
+(:attr:`EncoderOdometry.last_fault` names the wheel) until that wheel's counter moves again
+or it is no longer commanded (below ``stall_speed``: a wheel standing still then reads what it
+does). A fault that held until a tick would keep a robot whose wheels a box blocks stopped for
+good: with no odometry the controller stops the wheels, which then never tick (measured: an
+outside world's box dropped on the robot's corner, bench/audit_worlds/w4). Whether the wheels
+may drive again after such a stop is pi_controller's decision (its ResponseWatch holds them
+until the robot is asked to rest); a dead encoder then costs at most ``stall_timeout`` of
+blind driving per start, a blocked wheel a stop and a new start. The check is
 off unless ``stall_timeout`` is given (the node gives its parameter; the ROS-free closed loop
 and benches, whose simulated wheels also stall against an obstacle, keep their behaviour).
 
@@ -127,7 +132,7 @@ ODOMETRY_TABLE: Table = table(
           'is a dead encoder or a blocked wheel', unit='rad/s', low=0.01, high=1000.0),
     Param('stall_timeout', DEFAULT_STALL_TIMEOUT,
           'a wheel commanded at stall_speed or faster without one tick for this long: readings '
-          'rejected (no odom, ERROR on diagnostics) until that wheel ticks again; 0 = off',
+          'rejected (no odom, ERROR on diagnostics) until that wheel ticks or is stopped; 0 = off',
           unit='s', low=0.0, high=60.0),
 )
 
@@ -399,14 +404,15 @@ class EncoderOdometry:
                     self._stall_time[index] += dt
                 if self._stall_time[index] >= self.stall_timeout:
                     self._stalled[index] = True
-            else:
+            else:                                  # not commanded: standing still is right
                 self._stall_time[index] = 0.0
+                self._stalled[index] = False
         wheels = [name for name, flag in zip(('left', 'right'), self._stalled) if flag]
         if not wheels:
             return None
         return (f'{" and ".join(wheels)} wheel encoder: no tick for {self.stall_timeout:g} s '
                 f'while commanded at {self.stall_speed:g} rad/s or faster (encoder unplugged '
-                'or broken, or the wheel blocked): readings rejected until it ticks again')
+                'or broken, or the wheel blocked): readings rejected until it ticks or is stopped')
 
     def _observe(self, ticks: tuple[int, int], dt: float) -> tuple[float, float] | None:
         """Feed the observer (when chosen); its (v, omega) once a command was given, or None.

@@ -14,8 +14,17 @@ measurement, which makes the loop overshoot.
 motor model (time constant ``tau``, the lag every DC motor of this size shows; 0.06 s in the
 simulator), and corrects them with the difference between the measured counter (the middle of
 its tick) and the predicted angle. The estimate has no averaging delay and a fraction of the
-quantisation noise; a motor model that is off (tau, a stalled wheel, slip) only costs a short
-correction transient, because the counter keeps pulling the angle back.
+quantisation noise; a motor model that is off (tau, slip) only costs a short correction
+transient, because the counter keeps pulling the angle back.
+
+A wheel that does not turn at all under its command (stalled against an obstacle, blocked, a
+dead encoder, a command inside the motor's dead band) is the exception: the model keeps
+pushing the estimate towards the command and the correction only balances it, at about 74 %
+of the command for the default gains (a stalled wheel commanded 20 rad/s read 14.6 rad/s for
+as long as it stood still). So when the counter has not moved for ``STALL_TIME`` while the
+estimate says it should have moved at least ``STALL_TICKS`` ticks in that time, the wheel is
+reported as stalled: its speed is the counter's, zero, and the estimate restarts from the
+counter (:attr:`WheelSpeedObserver.stalled`).
 
 :class:`EncoderSpeedObserver` runs one per wheel and returns the body twist of eqs. 10-11.
 ROS-free; takes dt, reads no clock.
@@ -29,6 +38,11 @@ from follower_core.odometry import tick_delta
 DEFAULT_TAU = 0.06              # s, the simulator's motor_time_constant
 DEFAULT_ANGLE_GAIN = 0.2        # fraction of the angle innovation added to the angle
 DEFAULT_SPEED_GAIN = 1.0        # 1/s: speed correction per rad of angle innovation
+# A counter standing still this long (s) while the estimate implies STALL_TICKS ticks in that
+# time is a stalled wheel (module docstring); slower wheels (one tick every STALL_TIME /
+# STALL_TICKS s) are never taken for stalled.
+STALL_TIME = 0.25
+STALL_TICKS = 2.0
 
 
 class WheelSpeedObserver:
@@ -54,6 +68,8 @@ class WheelSpeedObserver:
         self.speed = 0.0            # rad/s, estimated
         self._measured = 0.0        # rad, unwrapped counter, relative to the first reading
         self._last_ticks: int | None = None
+        self._still = 0.0           # s since the counter last moved
+        self.stalled = False        # the counter stands still under a command that turns it
 
     def update(self, ticks: float, command: float, dt: float) -> float:
         """One counter reading ``dt`` s after the last, with the wheel speed command (rad/s)
@@ -69,9 +85,10 @@ class WheelSpeedObserver:
             if self._last_ticks is None:
                 self._last_ticks = int(ticks)
             return self.speed
-        self._measured += tick_delta(int(ticks), self._last_ticks, self.counter_bits) \
-            * self.rad_per_tick
+        step = tick_delta(int(ticks), self._last_ticks, self.counter_bits)
+        self._measured += step * self.rad_per_tick
         self._last_ticks = int(ticks)
+        self._still = self._still + dt if step == 0 else 0.0
         # predict over dt with the first-order motor model (exact for a held command)
         if self.tau > 0:
             decay = math.exp(-dt / self.tau)
@@ -84,6 +101,12 @@ class WheelSpeedObserver:
         innovation = self._measured + 0.5 * self.rad_per_tick - self.angle
         self.angle += self.angle_gain * innovation
         self.speed += self.speed_gain * innovation
+        self.stalled = (self._still >= STALL_TIME
+                        and abs(self.speed) * STALL_TIME >= STALL_TICKS * self.rad_per_tick)
+        if self.stalled:
+            # The counter says the wheel stands: believe it, not the model.
+            self.speed = 0.0
+            self.angle = self._measured + 0.5 * self.rad_per_tick
         return self.speed
 
 
@@ -107,6 +130,11 @@ class EncoderSpeedObserver:
         """Forget both wheels' state."""
         self.left.reset()
         self.right.reset()
+
+    @property
+    def stalled(self) -> tuple[bool, bool]:
+        """(left, right): the wheel's counter stands still under a command that turns it."""
+        return self.left.stalled, self.right.stalled
 
     def update(self, left_ticks: float, right_ticks: float, left_command: float,
                right_command: float, dt: float) -> tuple[float, float]:

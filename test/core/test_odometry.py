@@ -309,10 +309,12 @@ def _stall_odometry(**kwargs) -> EncoderOdometry:
     return odometry
 
 
-def test_a_commanded_wheel_whose_encoder_never_ticks_is_rejected_until_it_ticks():
+def test_a_commanded_wheel_whose_encoder_never_ticks_is_rejected_until_it_ticks_or_stops():
     """An unplugged encoder while the wheels are commanded at 8 rad/s (244 ticks/s): after
-    stall_timeout the readings are rejected and stay so once the wheels are stopped for want of
-    odometry; the first tick of that wheel ends it."""
+    stall_timeout the readings are rejected; the first tick of that wheel ends it, and so does
+    a stop of the wheels (else a robot blocked by a box, whose wheels the controller stops for
+    want of odometry, would never get odometry back); a new start without a tick faults again
+    after stall_timeout."""
     odometry = _stall_odometry()
     odometry.set_wheel_command(8.0, 8.0)
     ticks_right = 1000
@@ -325,12 +327,30 @@ def test_a_commanded_wheel_whose_encoder_never_ticks_is_rejected_until_it_ticks(
     assert faults[-1] is not None and 'left wheel encoder: no tick' in faults[-1]
     assert 'right' not in faults[-1]
     pose = odometry.state
-    odometry.set_wheel_command(0.0, 0.0)                 # the controller stops the wheels
-    for _ in range(100):
+    for _ in range(10):                                  # still commanded: still rejected
         odometry.update(1000, ticks_right, 0.02)
         assert odometry.last_fault is not None and odometry.state == pose
     odometry.update(1003, ticks_right, 0.02)             # the left wheel turned: it is back
     assert odometry.last_fault is None and odometry.state != pose   # integrated again
+
+    faults = []
+    for _ in range(60):                                  # dead again, 1.2 s
+        odometry.update(1003, ticks_right, 0.02)
+        faults.append(odometry.last_fault)
+    assert faults[-1] is not None
+    odometry.set_wheel_command(0.0, 0.0)                 # the controller stops the wheels
+    odometry.update(1003, ticks_right, 0.02)
+    assert odometry.last_fault is None                   # odometry again, the pose integrated
+    for _ in range(50):                                  # 1 s stopped: the estimate settles
+        odometry.update(1003, ticks_right, 0.02)
+    assert abs(odometry.state.v) < 0.01 and odometry.last_fault is None
+    odometry.set_wheel_command(8.0, 8.0)                 # a new start, the encoder still dead
+    faults = []
+    for _ in range(60):
+        ticks_right += 5
+        odometry.update(1003, ticks_right, 0.02)
+        faults.append(odometry.last_fault)
+    assert faults[:45] == [None] * 45 and 'left wheel encoder' in faults[-1]
 
 
 def test_no_stall_below_stall_speed_nor_while_both_wheels_tick_and_the_check_is_live():

@@ -100,3 +100,35 @@ def test_observer_follows_the_counter_wrap_and_rejects_bad_input():
         wheel.update(float('nan'), 0.0, DT)
     with pytest.raises(ValueError):
         WheelSpeedObserver(0, 16)
+
+
+def _stalled_run(command: float, seconds: float, counter_moves: bool = False):
+    n = ROBOT.ticks_per_revolution
+    odometry = EncoderOdometry(ROBOT.wheel_radius, ROBOT.wheel_separation, n,
+                               ROBOT.encoder_counter_bits, max_wheel_speed=32.0,
+                               speed_estimate='observer')
+    odometry.update(0, 0, math.nan)
+    odometry.set_wheel_command(command, command)
+    ticks, angle, states = 0, 0.0, []
+    for _ in range(int(round(seconds / 0.02))):
+        if counter_moves:
+            angle += command * 0.02
+            ticks = math.floor(angle * n / (2 * math.pi))
+        states.append(odometry.update(ticks, ticks, 0.02))
+    return states
+
+
+def test_a_stalled_wheel_reads_zero_speed_not_the_models_guess():
+    """Both wheels commanded 20 rad/s (0.65 m/s) and the counters standing still (the robot
+    pushing a wall, a dead encoder): before, the observer reported 0.47 m/s for as long as
+    the stall lasted, too little of a correction for pi_controller's ResponseWatch to hold the
+    wheels (bench/audit_worlds: pushing an unseen glass pane); after STALL_TIME of a still
+    counter the twist is zero."""
+    from follower_core.speed_estimate import STALL_TIME
+    states = _stalled_run(20.0, 2.0)
+    after = [state for k, state in enumerate(states) if (k + 1) * 0.02 > STALL_TIME + 0.02]
+    assert after and all(state.v == 0.0 and state.omega == 0.0 for state in after)
+    # A wheel that turns is never taken for stalled, down to a slow 0.3 rad/s.
+    for command in (20.0, 3.0, 0.3):
+        moving = _stalled_run(command, 2.0, counter_moves=True)
+        assert moving[-1].v == pytest.approx(command * ROBOT.wheel_radius, rel=0.2), command

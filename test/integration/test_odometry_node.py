@@ -307,8 +307,9 @@ def test_an_encoder_that_never_ticks_while_its_wheel_is_commanded_stops_odom(
         ros: RosHarness) -> None:
     """An unplugged left encoder, both wheels commanded at 8 rad/s: after stall_timeout (1 s of
     encoder stamps) no more odom (so pi_controller stops the wheels) and an ERROR naming the
-    wheel; the odom comes back when the left counter moves again. (The wall-clock command
-    timeout is long here, so a stall of a loaded machine cannot age the command.)"""
+    wheel; once the wheels are stopped the odom comes back, standing still (a fault held until
+    a tick would keep a robot whose wheels a box blocks stopped for good). (The wall-clock
+    command timeout is long here, so a stall of a loaded machine cannot age the command.)"""
     process, odom, diagnostics, encoders = _start(ros, wheel_command_timeout=5.0)
     commands = ros.publisher('/wheel/command', JointState)
     ros.wait_for_subscribers(commands)
@@ -325,18 +326,18 @@ def test_an_encoder_that_never_ticks_while_its_wheel_is_commanded_stops_odom(
     assert 'left wheel encoder: no tick' in error.message, error.message
     last = max(_seconds(m) for m in odom)
     assert 1.9 < last < 2.1, last                         # odom ended after 1 s of no ticks
-    for _ in range(25):                                   # the wheels stopped: still faulted
-        commands.publish(_command(0.0, 0.0))
-        t += 0.02
-        _send(ros, encoders, t, 0, right)
-    ros.spin_for(0.2)
-    assert max(_seconds(m) for m in odom) == last
     stamp = {'t': t}
 
-    def resumed() -> bool:                                # the left wheel turned by hand
+    def resumed() -> bool:                                # the controller stopped the wheels
+        commands.publish(_command(0.0, 0.0))
         stamp['t'] += 0.02
-        encoders.publish(_encoders(stamp['t'], 4, right))
+        encoders.publish(_encoders(stamp['t'], 0, right))
         return max(_seconds(m) for m in odom) > t
     assert ros.spin_until(resumed, 10.0), ros.process_outputs()
     assert ros.spin_until(lambda: _levels(diagnostics)[-1] == DiagnosticStatus.OK, 10.0)
+
+    def at_rest() -> bool:                                # the speed estimate settles at 0
+        resumed()
+        return abs(max(odom, key=_seconds).twist.twist.linear.x) < 0.01
+    assert ros.spin_until(at_rest, 10.0), max(odom, key=_seconds)
     assert process.output().count('no tick') == 1, process.output()
