@@ -228,10 +228,14 @@ DETECTOR_TABLE: Table = from_dataclass(DetectorParams, {
                            low=1, high=64),
     'max_hough': dict(description='blobs per frame that are not clean discs and may be grown '
                       'and get a HoughCircles pass (bounds the work)', low=0, high=64),
-    'frame_width': dict(description='width frames are resized to (x_angle range)', unit='px',
-                        low=16, high=4096),
+    # Read-only: x_angle's range and the close radius are in these pixels, and the planner
+    # (its frame_width) and the trained networks (x_angle standardised for 0..320) assume them;
+    # set live, 640 made the planner drop every detection right of 320 and steer on the rest.
+    'frame_width': dict(description='width frames are resized to: the range of x_angle (the '
+                        "planner's frame_width and the model's inputs must agree; the paper's "
+                        '320)', unit='px', low=16, high=4096, read_only=True),
     'frame_height': dict(description='height frames are resized to', unit='px', low=16,
-                         high=4096),
+                         high=4096, read_only=True),
 })
 
 

@@ -49,8 +49,9 @@ INPUT_TABLE: Table = from_dataclass(PlannerInputs, {
     'initial_x_angle': dict(description='x_angle used before the ball was ever seen (image '
                             'centre); at most frame_width', unit='px', low=0.0, high=4096.0),
     'frame_width': dict(description="the detector's frame width: detections with x_angle "
-                        'outside 0..frame_width (or NaN) are dropped', unit='px', low=16.0,
-                        high=4096.0),
+                        'outside 0..frame_width (or NaN) are dropped (the networks take x_angle '
+                        'in 0..320 as trained)', unit='px', low=16.0, high=4096.0,
+                        read_only=True),
 })
 
 SAFETY_TABLE: Table = merge(

@@ -11,7 +11,9 @@ import yaml
 from follower_core.hardware import parse_pin, parse_pwm
 from follower_core.hardware_params import (MOTOR_HARDWARE_TABLE, MOTOR_TABLE,
                                            ULTRASONIC_HARDWARE_TABLE, ULTRASONIC_TABLE)
-from follower_core.parameters import validate
+from follower_core.detection import DetectorParams
+from follower_core.parameters import defaults, validate
+from follower_core.planner_config import PLANNER_TABLE
 from follower_core.robot import ROBOT_TABLE, RobotParams
 
 BOARDS = Path(__file__).resolve().parents[2] / 'follower_bringup' / 'config' / 'boards'
@@ -60,3 +62,15 @@ def test_driver_config_files_state_the_table_defaults(node: str, rows):
     defaults = {param.name: param.default for param in rows}
     assert set(values) == set(defaults)
     assert {k: v for k, v in values.items() if defaults[k] != v} == {}
+
+
+@pytest.mark.parametrize('path', FILES, ids=[p.stem for p in FILES])
+def test_board_detector_frame_is_the_one_the_planner_and_networks_take(path: Path):
+    """x_angle is in the detector's pixels: a board that shrinks the frame (BeagleBone's first
+    rate plan: 160x120) made a centred ball read as left of centre for the planner, whose
+    frame_width and networks take 0..320."""
+    data = yaml.safe_load(path.read_text(encoding='utf-8'))
+    detector = data.get('ball_detector', {}).get('ros__parameters', {})
+    planner = {**defaults(PLANNER_TABLE), **data.get('planner', {}).get('ros__parameters', {})}
+    width = detector.get('frame_width', DetectorParams().frame_width)
+    assert width == planner['frame_width'] == DetectorParams().frame_width

@@ -46,10 +46,10 @@ motor_driver:
     left_eqep_path: /sys/bus/counter/devices/counter1/count0/count   # eQEP1: P8_35 (A), P8_33 (B)
     right_eqep_path: /sys/bus/counter/devices/counter2/count0/count  # eQEP2: P8_41 (A), P8_42 (B)
     right_encoder_inverted: true  # mirrored motor: its encoder counts down going forward
-ball_detector:
-  ros__parameters:
-    frame_width: 160              # px: a quarter of the pixels (rate plan, docs/hardware.md)
-    frame_height: 120             # px
+# ball_detector keeps the paper's 320x240: x_angle and the close radius are in its pixels, and
+# the planner and the networks (x_angle 0..320 as trained) assume them. 160x120 (the rate
+# plan's first draft, docs/hardware.md) made x_angle 0..160: a centred ball read as left of
+# centre, and "close" needed a ball twice as near.
 planner:
   ros__parameters:
     backend: numpy                # no torch on the robot
