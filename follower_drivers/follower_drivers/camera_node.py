@@ -5,7 +5,8 @@ Backends: ``video`` (a file, optionally looping), ``v4l2`` (a webcam) and, insid
 node's clock, so inside the simulation it is a rate in simulated time. Parameters come from
 ``follower_core.camera_params.CAMERA_TABLE``: what opens the device is read-only; the rate
 (timer recreated), the frame id and the V4L2 controls (exposure, white balance, pixel format)
-take effect at once.
+take effect at once; on the video and sim backends, which have no such controls, setting a
+control is refused with the reason.
 """
 from __future__ import annotations
 
@@ -76,14 +77,15 @@ class CameraNode(Node):
             self.destroy_timer(self.timer)
             self.timer = self.create_timer(1.0 / values['frame_rate'], self._publish_frame)
         if changed & set(CONTROL_NAMES):
-            self.controls = _controls(values)
             set_controls = getattr(self.backend, 'set_controls', None)
             if set_controls is None:
-                self.get_logger().info('camera controls stored; they only act on a v4l2 '
-                                       'device')
-            else:
-                for line in set_controls(self.controls):
-                    self.get_logger().info(f'camera control: {line}')
+                # Refused, not stored: a set that answers "successful" must change something.
+                raise ValueError(f"{', '.join(sorted(changed & set(CONTROL_NAMES)))}: camera "
+                                 f"controls act only on a v4l2 device, not on the "
+                                 f"{values['backend']} backend")
+            self.controls = _controls(values)
+            for line in set_controls(self.controls):
+                self.get_logger().info(f'camera control: {line}')
 
     def _publish_frame(self) -> None:
         frame = self.backend.grab()
