@@ -195,31 +195,28 @@ class PiControllerNode(Node):
             desired = (0.0, 0.0)
         else:
             self._cmd_stale = False
-        if self.response.fault is not None:
+        held = self.response.fault is not None
+        command = pi.watched_update(self.controller, self.response, desired, self.measured,
+                                    dt)                                      # eqs. 5-9
+        if self._cmd_stale:
+            # Held in reset while there is no command: braking towards zero must not wind up
+            # the integrators and bias the first command that arrives.
+            self.controller.reset()
+        if command is None:
             # Stopped until asked to rest while resting (follower_core ResponseWatch).
-            if self.response.update((0.0, 0.0), self.measured, desired, dt) is not None:
-                self._stop(RESPONSE_FAULT, log=False)
-                self.status.report(ERROR, self.response.fault, seconds)
-                return
+            if not held:
+                self.get_logger().error(f'{self.response.fault}: wheels stopped until the '
+                                        'robot is asked to rest and odometry says it rests')
+            self._stop(RESPONSE_FAULT, log=False)
+            self.status.report(ERROR, self.response.fault, seconds)
+            return
         level, text = ((WARN, CMD_STALE) if self._cmd_stale
                        else (OK, 'controlling on live cmd_vel and odom'))
         self.status.report(level, text, seconds)
         if self._stop_cause is not None:
             self.get_logger().info(f'inputs are back, control resumes ({self._stop_cause})')
             self._stop_cause = None
-        v_c, omega_c = self.controller.update(desired[0], desired[1], self.measured[0],
-                                              self.measured[1], dt)          # eqs. 5-9
-        if self._cmd_stale:
-            # Held in reset while there is no command: braking towards zero must not wind up
-            # the integrators and bias the first command that arrives.
-            self.controller.reset()
-        reason = self.response.update((v_c, omega_c), self.measured, desired, dt)
-        if reason is not None:
-            self.get_logger().error(f'{reason}: wheels stopped until the robot is asked to '
-                                    'rest and odometry says it rests')
-            self._stop(RESPONSE_FAULT, log=False)
-            self.status.report(ERROR, reason, seconds)
-            return
+        v_c, omega_c = command
         left, right = self.kinematics.wheel_speeds(v_c, omega_c)             # eq. 14
         left, right = limit_wheel_speeds(left, right, p['max_wheel_speed'])
         self._publish(left, right, v_c, omega_c, now)

@@ -22,7 +22,9 @@ over to the full graph:
   stale inputs a zero twist, and the same re-check on every sonar reading, close flag and
   20 ms watchdog tick;
 * :class:`~follower_core.pi_controller.VelocityPIController` at 50 Hz on the odometry twist,
-  eq. 14 and :func:`~follower_core.kinematics.limit_wheel_speeds` -> ``World.set_wheel_command``.
+  under the node's :class:`~follower_core.pi_controller.ResponseWatch` (wheels that do not
+  respond are held stopped; :func:`~follower_core.pi_controller.watched_update`), eq. 14 and
+  :func:`~follower_core.kinematics.limit_wheel_speeds` -> ``World.set_wheel_command``.
 
 Within one 10 ms tick the order is: sensors sample the world at time t, the planner and the
 controller run, then the world advances to t + 10 ms. The graph adds a few milliseconds of
@@ -45,7 +47,8 @@ from follower_core.hardware_params import MOTOR_TABLE, ULTRASONIC_TABLE
 from follower_core.kinematics import DiffDriveKinematics, limit_wheel_speeds
 from follower_core.odometry import EncoderOdometry
 from follower_core.parameters import defaults
-from follower_core.pi_controller import PI_TABLE, VelocityPIController
+from follower_core.pi_controller import (PI_TABLE, ResponseWatch, VelocityPIController,
+                                         watched_update)
 from follower_core.planner_config import GUARDED, TIME_STEP, WATCHDOG_PERIOD, LoopSettings
 from follower_core.planner_inputs import PlannerInputs
 from follower_core.planning import PlanningLoop
@@ -251,6 +254,7 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
                                robot.ticks_per_revolution, robot.encoder_counter_bits)
     controller = VelocityPIController(max_linear_speed=robot.max_linear_speed,
                                       max_angular_speed=robot.max_angular_speed)
+    response = ResponseWatch()                  # pi_controller's: unresponsive wheels stop
     kinematics = DiffDriveKinematics(robot.wheel_radius, robot.wheel_separation)
     rng = np.random.default_rng([int(seed), 0x5EED])
     # The limits each Range message carries (the ultrasonic node reports the scenario's).
@@ -355,8 +359,9 @@ def run_episode(scenario: Scenario | str, policy: Policy, *, seed: int | None = 
         # -- PI controller at 50 Hz on the odometry twist, eq. 14 -> motors -----------------
         if tick % control_every == 0:
             state = odometry.state
-            v_c, omega_c = controller.update(desired[0], desired[1], state.v, state.omega,
-                                             control_every * dt_physics)      # eqs. 5-9
+            command = watched_update(controller, response, desired, (state.v, state.omega),
+                                     control_every * dt_physics)              # eqs. 5-9
+            v_c, omega_c = command if command is not None else (0.0, 0.0)     # held stopped
             left, right = kinematics.wheel_speeds(v_c, omega_c)               # eq. 14
             wheels = limit_wheel_speeds(left, right, robot.max_wheel_speed)
             world.set_wheel_command(*wheels)

@@ -164,6 +164,22 @@ class ResponseWatch:
         return self.fault
 
 
+def watched_update(controller: VelocityPIController, watch: ResponseWatch,
+                   desired: tuple[float, float], measured: tuple[float, float],
+                   dt: float) -> tuple[float, float] | None:
+    """One PI step (eqs. 5-9) under ``watch``: (v_c, omega_c), or None while the watch holds
+    the wheels stopped (the integrators are then reset). The pi_controller node and the
+    ROS-free closed loop both step through here, so the benchmarks drive what the robot does."""
+    if watch.fault is not None and watch.update((0.0, 0.0), measured, desired, dt) is not None:
+        controller.reset()
+        return None
+    v_c, omega_c = controller.update(desired[0], desired[1], measured[0], measured[1], dt)
+    if watch.update((v_c, omega_c), measured, desired, dt) is not None:
+        controller.reset()
+        return None
+    return v_c, omega_c
+
+
 def _clamp(value: float, low: float, high: float) -> float:
     return min(max(value, low), high)
 

@@ -195,3 +195,20 @@ def test_response_watch_faults_when_the_measurement_does_not_follow():
         measured = 0.4 * (1.0 - math.exp(-k * 0.02 / 0.1))
         assert watch.update((0.4 + 1.5 * (0.4 - measured), 0.0), (measured, 0.0),
                             (0.4, 0.0), 0.02) is None
+
+
+def test_watched_update_holds_the_wheels_of_a_frozen_measurement_until_rest():
+    """The node's and the closed loop's step: odometry frozen at 0 while 0.4 m/s is asked for
+    gave commands up to full speed; under the watch the command is None (stopped, integrators
+    reset) from RESPONSE_TIME on, until rest is asked for and measured; then control resumes."""
+    from follower_core.pi_controller import RESPONSE_TIME, ResponseWatch, watched_update
+    controller, watch = VelocityPIController(), ResponseWatch()
+    commands = [watched_update(controller, watch, (0.4, 0.0), (0.0, 0.0), 0.02)
+                for _ in range(int(round(3 * RESPONSE_TIME / 0.02)))]
+    driven = [c for c in commands if c is not None]
+    assert len(driven) == int(round(RESPONSE_TIME / 0.02)) - 1
+    assert commands[len(driven):] == [None] * (len(commands) - len(driven))
+    assert max(v for v, _ in driven) < 0.8                   # never full speed
+    assert watched_update(controller, watch, (0.0, 0.0), (0.0, 0.0), 0.02) == (0.0, 0.0)
+    v_c, _ = watched_update(controller, watch, (0.4, 0.0), (0.4, 0.0), 0.02)
+    assert v_c == pytest.approx(0.4, abs=0.05)               # the integrators were reset
