@@ -24,8 +24,10 @@ def test_help_prints_the_usage_and_writes_no_result(name: str) -> None:
 
 
 def test_the_real_photo_bench_without_its_photos_says_where_they_are(tmp_path: Path) -> None:
-    """A fresh clone has no ../shared: one line naming the folder, not a traceback (the
-    benches that share its photo loader, bench_detector_dropped and _fallback, say the same)."""
+    """Without the real photos (a user's clone has none of them): one line naming the folder,
+    not a traceback (the benches that share its photo loader, bench_detector_dropped and
+    _fallback, say the same). The folder given is an empty one of the test's own, so the test
+    needs no photos and no data outside the repository."""
     done = subprocess.run([sys.executable, str(ROOT / 'bench' / 'bench_detector_real.py'),
                            '--stills', str(tmp_path), '--output', str(tmp_path / 'out.json')],
                           capture_output=True, text=True, timeout=120, cwd=ROOT)
