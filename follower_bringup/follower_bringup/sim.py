@@ -11,7 +11,6 @@ duration is over (or on Ctrl-C); its summary (JSON) and a top-down video land in
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import json
 import sys
 import time
@@ -21,22 +20,13 @@ from follower_bringup.graphs import SIM_TOPICS, sim_graph
 from follower_bringup.launch_options import (add_launch_options, apply_launch_options,
                                              parse_launch_args)
 from follower_bringup.process_launcher import EXIT_OK, LaunchError, Launcher
-
-
-def shipped_scenarios() -> list[str]:
-    """The names follower_core.sim.list_scenarios() gives (the YAML files of
-    follower_core/scenarios), found without importing the simulator (numpy, OpenCV) into the
-    launcher."""
-    spec = importlib.util.find_spec('follower_core')
-    folders = list(spec.submodule_search_locations or []) if spec else []
-    return sorted({path.stem for folder in folders
-                   for path in Path(folder, 'scenarios').glob('*.yaml')})
+from follower_core.scenario_files import list_scenarios
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog='sim', description=__doc__.split('\n\n')[0])
     parser.add_argument('--scenario', default='env1',
-                        help=f'shipped scenario name ({", ".join(shipped_scenarios())}) or a '
+                        help=f'shipped scenario name ({", ".join(list_scenarios())}) or a '
                              'YAML path')
     parser.add_argument('--real-time-factor', type=float, default=1.0,
                         help='simulated seconds per wall second (default 1.0)')

@@ -13,6 +13,7 @@ from typing import Any
 
 import yaml
 
+from follower_core.scenario_files import SCENARIO_DIR, list_scenarios  # noqa: F401 (API)
 from follower_core.sim.camera import CameraConfig, Lighting
 from follower_core.sim.robot_model import RobotModelConfig
 from follower_core.sim.scenario_checks import outside_world
@@ -20,8 +21,6 @@ from follower_core.sim.scenario_model import (APPEAR_RULES, COLOURS, Arena, Ball
                                               BallSpec, Distractor, Obstacle, Scenario,
                                               ScenarioError)
 from follower_core.sim.sonar import SonarConfig
-
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / 'scenarios'
 
 _KNOWN_FIELDS: dict[str, set[str]] = {
     '': {'name', 'description', 'duration', 'seed', 'world', 'robot', 'sonar', 'camera',
@@ -379,11 +378,6 @@ def parse_scenario(data: Any, source: str = '<scenario>') -> Scenario:
     if error is not None:
         raise ScenarioError(f'{source}: field {error}')
     return scenario
-
-
-def list_scenarios() -> list[str]:
-    """Names of the scenarios shipped with follower_core."""
-    return sorted(path.stem for path in SCENARIO_DIR.glob('*.yaml'))
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
