@@ -235,14 +235,13 @@ class EncoderOdometry:
         self._wheel_command: tuple[float, float] | None = None
         self.set_speed_estimate(speed_estimate, motor_time_constant)
         # Stalled feedback (module docstring): seconds each wheel has been commanded at
-        # stall_speed or faster without a tick, and whether it is latched as stalled.
+        # stall_speed or faster without a tick; stalled once that reaches stall_timeout.
         self._stall_time = [0.0, 0.0]
-        self._stalled = [False, False]
         self.set_stall_check(stall_speed, stall_timeout)
 
     def set_stall_check(self, stall_speed: float, stall_timeout: float) -> None:
         """The stalled-feedback limits (module docstring); timeout 0 turns the check off and
-        ends a latched fault."""
+        ends a fault."""
         if not (math.isfinite(stall_speed) and stall_speed > 0.0):
             raise ValueError(f'stall_speed must be positive and finite, got {stall_speed!r}')
         if not (math.isfinite(stall_timeout) and stall_timeout >= 0.0):
@@ -251,7 +250,6 @@ class EncoderOdometry:
         self.stall_timeout = float(stall_timeout)
         if self.stall_timeout == 0.0:
             self._stall_time = [0.0, 0.0]
-            self._stalled = [False, False]
 
     def set_speed_estimate(self, kind: str, motor_time_constant: float | None = None) -> None:
         """Choose the twist estimate ('observer' or 'ticks', see the module docstring) and the
@@ -396,18 +394,12 @@ class EncoderOdometry:
         command = self._wheel_command if self._wheel_command is not None else (0.0, 0.0)
         usable = math.isfinite(dt) and dt > 0.0
         for index, (step, speed) in enumerate(zip(steps, command)):
-            if step != 0:
+            if step == 0 and abs(speed) >= self.stall_speed:
+                self._stall_time[index] += dt if usable else 0.0
+            else:                     # it ticked, or is not commanded: standing still is right
                 self._stall_time[index] = 0.0
-                self._stalled[index] = False
-            elif abs(speed) >= self.stall_speed:
-                if usable:
-                    self._stall_time[index] += dt
-                if self._stall_time[index] >= self.stall_timeout:
-                    self._stalled[index] = True
-            else:                                  # not commanded: standing still is right
-                self._stall_time[index] = 0.0
-                self._stalled[index] = False
-        wheels = [name for name, flag in zip(('left', 'right'), self._stalled) if flag]
+        wheels = [name for name, seconds in zip(('left', 'right'), self._stall_time)
+                  if seconds >= self.stall_timeout]
         if not wheels:
             return None
         return (f'{" and ".join(wheels)} wheel encoder: no tick for {self.stall_timeout:g} s '

@@ -23,8 +23,8 @@ pushing the estimate towards the command and the correction only balances it, at
 of the command for the default gains (a stalled wheel commanded 20 rad/s read 14.6 rad/s for
 as long as it stood still). So when the counter has not moved for ``STALL_TIME`` while the
 estimate says it should have moved at least ``STALL_TICKS`` ticks in that time, the wheel is
-reported as stalled: its speed is the counter's, zero, and the estimate restarts from the
-counter (:attr:`WheelSpeedObserver.stalled`).
+taken as stalled: its speed is the counter's, zero, and the estimate restarts from the
+counter.
 
 :class:`EncoderSpeedObserver` runs one per wheel and returns the body twist of eqs. 10-11.
 ROS-free; takes dt, reads no clock.
@@ -69,7 +69,6 @@ class WheelSpeedObserver:
         self._measured = 0.0        # rad, unwrapped counter, relative to the first reading
         self._last_ticks: int | None = None
         self._still = 0.0           # s since the counter last moved
-        self.stalled = False        # the counter stands still under a command that turns it
 
     def update(self, ticks: float, command: float, dt: float) -> float:
         """One counter reading ``dt`` s after the last, with the wheel speed command (rad/s)
@@ -101,9 +100,8 @@ class WheelSpeedObserver:
         innovation = self._measured + 0.5 * self.rad_per_tick - self.angle
         self.angle += self.angle_gain * innovation
         self.speed += self.speed_gain * innovation
-        self.stalled = (self._still >= STALL_TIME
-                        and abs(self.speed) * STALL_TIME >= STALL_TICKS * self.rad_per_tick)
-        if self.stalled:
+        if (self._still >= STALL_TIME
+                and abs(self.speed) * STALL_TIME >= STALL_TICKS * self.rad_per_tick):
             # The counter says the wheel stands: believe it, not the model.
             self.speed = 0.0
             self.angle = self._measured + 0.5 * self.rad_per_tick
@@ -130,11 +128,6 @@ class EncoderSpeedObserver:
         """Forget both wheels' state."""
         self.left.reset()
         self.right.reset()
-
-    @property
-    def stalled(self) -> tuple[bool, bool]:
-        """(left, right): the wheel's counter stands still under a command that turns it."""
-        return self.left.stalled, self.right.stalled
 
     def update(self, left_ticks: float, right_ticks: float, left_command: float,
                right_command: float, dt: float) -> tuple[float, float]:
