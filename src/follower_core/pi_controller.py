@@ -55,8 +55,8 @@ RESPONSE_TIME = 1.0                 # s; a step settles in about 0.45 s (section
 RESPONSE_SPEED_ERROR = 0.25         # m/s
 RESPONSE_TURN_ERROR = 1.0           # rad/s
 # A desired twist within these is a request to rest (clears a ResponseWatch fault).
-REST_SPEED = 0.01                   # m/s
-REST_TURN = 0.05                    # rad/s
+REST_REQUEST_SPEED = 0.01           # m/s
+REST_REQUEST_TURN = 0.05            # rad/s
 
 # The pi_controller node's own parameters (the robot description rows come from
 # follower_core.robot.ROBOT_TABLE). Every row is live: gains and limits retune the controller,
@@ -125,9 +125,9 @@ class ResponseWatch:
     zero: full reverse after the integral winds up; wheels stalled against an obstacle) keeps
     the correction large. A correction above ``speed_error`` (m/s) or ``turn_error`` (rad/s)
     for ``time`` s is that fault. It stays until the robot is asked to rest (the desired twist
-    within REST_SPEED, REST_TURN) and the measurement says it rests (below the thresholds): a
-    dead encoder stops the robot until the next stop command instead of letting it drive on
-    blind, wheels stalled against an obstacle stop pushing.
+    within REST_REQUEST_SPEED, REST_REQUEST_TURN) and the measurement says it rests (below the
+    thresholds): a dead encoder stops the robot until the next stop command instead of letting
+    it drive on blind, wheels stalled against an obstacle stop pushing.
     """
 
     def __init__(self, time: float = RESPONSE_TIME, speed_error: float = RESPONSE_SPEED_ERROR,
@@ -148,7 +148,7 @@ class ResponseWatch:
         """One control step (dt s): the fault's reason while there is one, else None."""
         (v_c, omega_c), (v, omega), (v_d, omega_d) = controlled, measured, desired
         if self.fault is not None:
-            if (abs(v_d) <= REST_SPEED and abs(omega_d) <= REST_TURN
+            if (abs(v_d) <= REST_REQUEST_SPEED and abs(omega_d) <= REST_REQUEST_TURN
                     and abs(v) < self.speed_error and abs(omega) < self.turn_error):
                 self.reset()                     # asked to rest, and resting
             return self.fault
