@@ -22,22 +22,21 @@ import rclpy
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import (DescribeParameters, GetParameters, ListParameters,
                                 SetParameters)
+from rclpy.parameter import Parameter as RclpyParameter
+from rclpy.parameter import parameter_value_to_python
 
 PT = ParameterType
-FIELDS = {PT.PARAMETER_BOOL: 'bool_value', PT.PARAMETER_INTEGER: 'integer_value',
-          PT.PARAMETER_DOUBLE: 'double_value', PT.PARAMETER_STRING: 'string_value',
-          PT.PARAMETER_DOUBLE_ARRAY: 'double_array_value'}
 
 
 def to_msg(kind: int, value: Any) -> ParameterValue:
-    message = ParameterValue(type=kind)
-    setattr(message, FIELDS[kind], value)
-    return message
+    """A ParameterValue of the given type (rclpy's own conversion; the type may be wrong on
+    purpose)."""
+    return RclpyParameter('probe', RclpyParameter.Type(kind), value).get_parameter_value()
 
 
 def from_msg(message: ParameterValue) -> Any:
-    value = getattr(message, FIELDS[message.type]) if message.type in FIELDS else None
-    return list(value) if message.type == PT.PARAMETER_DOUBLE_ARRAY else value
+    value = parameter_value_to_python(message)
+    return list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') else value
 
 
 def attempts(descriptor: Any, kind: int, current: Any) -> list[tuple[str, int, Any]]:
