@@ -112,6 +112,7 @@ class RosHarness:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.processes: list[ManagedProcess] = []
+        self.subscriptions: list[Any] = []
         self.env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id),
                         ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', PYTHONUNBUFFERED='1',
                         RCUTILS_COLORIZED_OUTPUT='0')
@@ -136,7 +137,8 @@ class RosHarness:
     def subscribe(self, topic: str, msg_type: Any, qos: QoSProfile | int = 10) -> list:
         """Subscribe and return the list that collects the received messages in order."""
         received: list = []
-        self.node.create_subscription(msg_type, topic, received.append, qos)
+        self.subscriptions.append(
+            self.node.create_subscription(msg_type, topic, received.append, qos))
         return received
 
     def publisher(self, topic: str, msg_type: Any, qos: QoSProfile | int = 10):
@@ -149,8 +151,16 @@ class RosHarness:
                     + self.process_outputs())
 
     def wait_for_publishers(self, topic: str, count: int = 1, timeout: float = 15.0) -> None:
-        """Block until `count` publishers of `topic` are known to the graph."""
-        ok = self.spin_until(lambda: self.node.count_publishers(topic) >= count, timeout)
+        """Block until `count` publishers of `topic` are known to the graph and matched every
+        subscription this probe holds on it (a publisher the graph knows of may not have
+        matched yet: what it sends meanwhile is lost)."""
+        name = '/' + topic.lstrip('/')
+        ours = [s for s in self.subscriptions if s.topic_name == name]
+
+        def matched() -> bool:
+            return self.node.count_publishers(topic) >= count and all(
+                s.get_publisher_count() >= count for s in ours)
+        ok = self.spin_until(matched, timeout)
         assert ok, f'no publisher of {topic} after {timeout} s\n' + self.process_outputs()
 
     def wait_for_messages(self, received: list, count: int = 1, timeout: float = 15.0) -> list:

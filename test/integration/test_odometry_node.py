@@ -126,6 +126,7 @@ def _start(ros: RosHarness, **params):
     encoders = ros.publisher('/wheel/encoders', JointState, qos_profile_sensor_data)
     ros.wait_for_subscribers(encoders)
     ros.wait_for_publishers('/odom')
+    ros.wait_for_publishers('/diagnostics')     # a status is sent once on change, then 1 Hz
     return process, odom, diagnostics, encoders
 
 

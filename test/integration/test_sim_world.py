@@ -203,9 +203,11 @@ def test_the_world_holds_still_until_the_graph_reports_ready(ros: RosHarness, tm
                      start_when_ready='planner, pi_controller')
     ros.wait_for_subscribers(diagnostics)
     ros.wait_for_messages(clock, 1, timeout=30.0)
-    # The camera's images match on their own discovery, which can take longer than the 1 s of
-    # wall time that 4 s of clock last here: wait for them (the world holds meanwhile).
+    # The camera's images and the ground truth match on their own discovery, which can take
+    # longer than the 1 s of wall time that 4 s of clock last here: wait for them (the world
+    # holds meanwhile).
     ros.wait_for_messages(images, 1, timeout=30.0)
+    ros.wait_for_messages(ball, 1, timeout=30.0)
     state = {'planner': DiagnosticStatus.WARN}
     ros.node.create_timer(0.1, lambda: diagnostics.publish(_status('planner', state['planner'])))
     assert ros.spin_until(lambda: _clock_time(clock) >= 4.0, 30.0), sim.output()
