@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 import yaml
 
+from follower_core.params_file import PARAMETERS, node_key
 from follower_ros.runner import DEFAULT_EXECUTOR, EXECUTOR_ENV, PYTHON_EXECUTOR
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -205,11 +206,11 @@ def main() -> None:
         make_video(video)
         board = yaml.safe_load((BOARDS / 'rpi4.yaml').read_text(encoding='utf-8'))
         for node, values in BBB_PLAN.items():
-            board.setdefault(node, {'ros__parameters': {}})['ros__parameters'].update(values)
+            board.setdefault(node_key(node), {PARAMETERS: {}})[PARAMETERS].update(values)
         bbb = Path(folder) / 'bbb_plan.yaml'
         bbb.write_text(yaml.safe_dump(board), encoding='utf-8')
         fast = yaml.safe_load((BOARDS / 'rpi4.yaml').read_text(encoding='utf-8'))
-        fast['camera']['ros__parameters']['frame_rate'] = 30.0
+        fast[node_key('camera')][PARAMETERS]['frame_rate'] = 30.0
         rpi4_30 = Path(folder) / 'rpi4_30fps.yaml'
         rpi4_30.write_text(yaml.safe_dump(fast), encoding='utf-8')
         common = ['--fake-devices', '--video', str(video)]

@@ -67,6 +67,7 @@ import yaml
 
 from bench_footprint import BOARDS, ROBOT, make_video, sample, tree   # as the footprint bench
 from follower_core.evaluation_suite import step_phase
+from follower_core.params_file import PARAMETERS, node_key
 from follower_core.planner_config import TIME_STEP   # the planner's default time_step
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -176,7 +177,7 @@ class Probe:
 def start_graph(scenario: str, rtf: float, duration: float, fps: float, folder: Path,
                 env: dict) -> subprocess.Popen:
     camera = folder / f'camera_{fps:g}.yaml'
-    camera.write_text(yaml.safe_dump({'/**/camera': {'ros__parameters': {
+    camera.write_text(yaml.safe_dump({node_key('camera'): {PARAMETERS: {
         'frame_rate': float(fps)}}}), encoding='utf-8')
     return subprocess.Popen([sys.executable, '-c', LAUNCH, scenario, str(rtf), str(duration),
                              str(camera), str(folder / 'summary.json'), PROBE], env=env,
@@ -325,7 +326,7 @@ def measure_robot(probe: Probe, fps: float, seconds: float, warmup: float, folde
     if not video.exists():
         make_video(video)
     board = yaml.safe_load((BOARDS / 'rpi4.yaml').read_text(encoding='utf-8'))
-    board['camera']['ros__parameters']['frame_rate'] = float(fps)
+    board[node_key('camera')][PARAMETERS]['frame_rate'] = float(fps)
     board_path = folder / f'rpi4_{fps:g}fps.yaml'
     board_path.write_text(yaml.safe_dump(board), encoding='utf-8')
     log = (folder / f'robot_{fps:g}.log').open('wb')

@@ -85,8 +85,10 @@ def namespaced_param_file(path: Path, namespace: str, out_dir: Path) -> Path:
     """A copy of a parameter file whose node keys are moved under /<namespace>.
 
     rcl matches a key such as ``planner`` against the fully qualified name ``/planner`` only, so
-    under a namespace the package files would silently not apply; wildcard keys ('/**') and
-    keys that are already absolute stay as they are.
+    under a namespace such a file would silently not apply. The shipped files key their node
+    sections ``/**/<node>`` (any namespace) and stay as they are, like every key that is
+    already absolute ('/**', '/robot1/planner'); a plain-keyed file (a user's own board or
+    calibration file) is moved under the namespace.
     """
     document = yaml.safe_load(path.read_text(encoding='utf-8')) or {}
     moved = {(key if str(key).startswith('/') else f'/{namespace}/{key}'): value

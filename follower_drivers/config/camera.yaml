@@ -1,5 +1,5 @@
 # camera node (follower_drivers): 320x240 bgr8 frames on /camera/image_raw (paper section 5.3).
-camera:
+/**/camera:            # any namespace (a plain key only matches /camera)
   ros__parameters:
     backend: v4l2             # video (file) | v4l2 (webcam) | sim (set by sim_world)
     device: /dev/video0       # v4l2: device index (0) or path

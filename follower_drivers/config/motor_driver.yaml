@@ -3,7 +3,7 @@
 # follower_bringup/config/robot.yaml (pass that file too). The wiring below is a Raspberry Pi
 # 4's with an L298N (follower_bringup/config/boards/rpi4.yaml); the hardware rows exist only
 # with backend gpio or fake.
-motor_driver:
+/**/motor_driver:      # any namespace (a plain key only matches /motor_driver)
   ros__parameters:
     backend: gpio             # gpio (PWM sysfs + gpiod) | fake (fake devices) | sim (sim_world)
     command_timeout: 0.5      # s, 0.01..10: stop the wheels when commands stop (live)

@@ -4,7 +4,7 @@
 # The defaults, ranges and live/read-only flags are follower_core.sim.node_parameters'
 # SIM_WORLD_TABLE (test/core/test_sim_parameters.py checks this file against it). "Ball
 # reached" in the summary is follower_core.sim.evaluation.REACH_DISTANCE (0.6 m).
-sim_world:
+/**/sim_world:         # any namespace (a plain key only matches /sim_world)
   ros__parameters:
     scenario: env1            # shipped name or path to a scenario YAML (read-only)
     seed: -1                  # -1: the scenario's seed (read-only)

@@ -1,7 +1,7 @@
 # ultrasonic node (follower_drivers): range/left and range/right (HC-SR04, REP 117).
 # The pins below are a Raspberry Pi 4's (follower_bringup/config/boards/rpi4.yaml); the board
 # files set them for each board. The pin rows exist only with backend gpio or fake.
-ultrasonic:
+/**/ultrasonic:        # any namespace (a plain key only matches /ultrasonic)
   ros__parameters:
     backend: gpio             # gpio (HC-SR04s on gpiod lines) | fake (fake devices) | sim (sim_world)
     rate: 10.0                # Hz, 0.1..50; pings in turn >= min_ping_interval apart

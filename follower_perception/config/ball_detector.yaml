@@ -2,7 +2,7 @@
 # follower_core.detection.DetectorParams, tuned for a yellow ball in 320x240 frames
 # (simulator ball BGR ~(0, 220, 240); real_video/yellow_ball_rolling.avi).
 # Every value can be changed at run time (set_parameters); see docs/perception.md.
-ball_detector:
+/**/ball_detector:     # any namespace (a plain key only matches /ball_detector)
   ros__parameters:
     h_min:            18      # lower hue, OpenCV 0..179 (deg/2); > h_max wraps around 180
     h_max:            32      # upper hue limit, OpenCV units 0..179 (deg/2)

@@ -1,6 +1,6 @@
 # planner node parameters: the defaults of follower_core.planner_config.PLANNER_TABLE
 # (test/core/test_planner_safety.py checks they are the same). Every one is live.
-planner:
+/**/planner:           # any namespace (a plain key only matches /planner)
   ros__parameters:
     model_path: ""
     backend: numpy                  # numpy | torch

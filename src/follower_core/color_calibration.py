@@ -34,6 +34,7 @@ import cv2
 import numpy as np
 
 from follower_core.detection import BallDetector, DetectorParams, lab_chroma
+from follower_core.params_file import PARAMETERS, key_line
 from follower_core.tracking import TrackerParams
 
 INNER = 0.6
@@ -229,7 +230,7 @@ def params_yaml(params: DetectorParams, node_name: str = 'ball_detector', note: 
     lines = [YAML_HEADER.rstrip('\n')]
     if note:
         lines += [f'# {line}' for line in note.splitlines()]
-    lines += [f'{node_name}:', '  ros__parameters:']
+    lines += [key_line(node_name), f'  {PARAMETERS}:']
     values = {**params.to_dict(), **(tracker or TrackerParams()).to_dict()}
     for name, value in values.items():
         text = repr(float(value)) if isinstance(value, float) else str(int(value))

@@ -11,6 +11,7 @@ import pytest
 import yaml
 
 from follower_core.detection import BallDetector, DetectorParams
+from follower_core.params_file import node_key, node_parameters
 
 DATA = Path(__file__).resolve().parents[1] / 'data'
 CLIP = DATA / 'real_video' / 'yellow_ball_rolling.mp4'
@@ -35,14 +36,17 @@ def test_clip_calibration_writes_a_loadable_parameter_file(clip_run) -> None:
     done, out = clip_run
     assert done.returncode == 0, done.stderr
     document = yaml.safe_load(out.read_text())
-    values = document['ball_detector']['ros__parameters']
+    # Keyed like the package's file: it applies under any namespace.
+    assert list(document) == [node_key('ball_detector')]
+    values = node_parameters(document, 'ball_detector', '/robot1')
     params = DetectorParams.from_dict({k: v for k, v in values.items()
                                        if k in DetectorParams().to_dict()})
     # Same layout as the package's own file: every key of it but the node-only ones.
     shipped = yaml.safe_load((CONFIG / 'ball_detector.yaml').read_text())
-    node_only = set(shipped['ball_detector']['ros__parameters']) - set(values)
+    shipped = node_parameters(shipped, 'ball_detector')
+    node_only = set(shipped) - set(values)
     assert node_only == {'process_period', 'track'}
-    assert set(values) <= set(shipped['ball_detector']['ros__parameters'])
+    assert set(values) <= set(shipped)
     assert 15 <= params.h_min <= 24 <= params.h_max <= 32   # the yellow ball's hue, ~22
     # The colourfulness gate from the ball's own colour: a saturated yellow (CIELAB chroma
     # ~71) gives 0.6 x 0.7 (tolerance) x 71 ~ 30; greyish clutter is well below it.
@@ -71,7 +75,7 @@ def test_labels_csv_calibration_on_the_teal_photos(tmp_path) -> None:
     done = calibrate_color(str(folder), '--labels', str(DATA / 'real_stills' / 'labels.csv'),
                            '--output', str(out))
     assert done.returncode == 0, done.stderr
-    values = yaml.safe_load(out.read_text())['ball_detector']['ros__parameters']
+    values = node_parameters(yaml.safe_load(out.read_text()), 'ball_detector')
     assert 60 <= values['h_min'] <= 83 <= values['h_max'] <= 100
 
 
@@ -86,7 +90,7 @@ def test_bad_input_is_one_clear_line_and_exit_2(tmp_path) -> None:
 
 def test_written_limits_detect_the_ball_in_the_calibration_frame(clip_run) -> None:
     _, out = clip_run
-    values = yaml.safe_load(out.read_text())['ball_detector']['ros__parameters']
+    values = node_parameters(yaml.safe_load(out.read_text()), 'ball_detector')
     capture = cv2.VideoCapture(str(CLIP))
     capture.set(cv2.CAP_PROP_POS_FRAMES, 10)
     ok, frame = capture.read()

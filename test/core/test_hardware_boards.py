@@ -13,6 +13,7 @@ from follower_core.hardware_params import (MOTOR_HARDWARE_TABLE, MOTOR_TABLE,
                                            ULTRASONIC_HARDWARE_TABLE, ULTRASONIC_TABLE)
 from follower_core.detection import DetectorParams
 from follower_core.parameters import defaults, validate
+from follower_core.params_file import node_parameters, sections
 from follower_core.planner_config import PLANNER_TABLE
 from follower_core.robot import ROBOT_TABLE, RobotParams
 
@@ -33,22 +34,22 @@ def test_the_three_boards_are_shipped():
 def test_board_values_are_known_valid_described_and_pins_are_unique(path: Path):
     text = path.read_text(encoding='utf-8')
     data = yaml.safe_load(text)
-    for node, section in data.items():
-        values = section['ros__parameters']
+    for section in sections(data, path.name):
+        node, values = section.node or section.key, section.parameters
         if node in TABLES:
             assert validate(TABLES[node], values) == [], (node, validate(TABLES[node], values))
         else:
             assert set(values) <= OTHER[node], (node, set(values) - OTHER[node])
     RobotParams(**data['/**']['ros__parameters'])
+    ultrasonic = node_parameters(data, 'ultrasonic', shared=False)
+    motor = node_parameters(data, 'motor_driver', shared=False)
     for line in text.splitlines():
         if re.match(r'^\s+[a-z_0-9]+: \S', line):
             assert '#' in line, f'{path.name}: value without a description: {line.strip()}'
-    pins = [parse_pin(v) for k, v in {**data['ultrasonic']['ros__parameters'],
-                                      **data['motor_driver']['ros__parameters']}.items()
+    pins = [parse_pin(v) for k, v in {**ultrasonic, **motor}.items()
             if (k.endswith('_pin') or k[-4:] in ('_in1', '_in2') or '_encoder_' in k
                 and not k.endswith('inverted')) and v]
     assert len(pins) == len(set(pins)), f'{path.name}: a GPIO line is used twice'
-    motor = data['motor_driver']['ros__parameters']
     outputs = [parse_pwm(motor[k]) for k in ('left_pwm', 'right_pwm', 'left_pwm_reverse',
                                              'right_pwm_reverse') if motor.get(k)]
     assert len(outputs) == len(set(outputs)) == (2 if motor['bridge'] == 'l298n' else 4)
@@ -58,7 +59,7 @@ def test_board_values_are_known_valid_described_and_pins_are_unique(path: Path):
                                        ('motor_driver', TABLES['motor_driver'])])
 def test_driver_config_files_state_the_table_defaults(node: str, rows):
     path = BOARDS.parents[2] / 'follower_drivers' / 'config' / f'{node}.yaml'
-    values = yaml.safe_load(path.read_text(encoding='utf-8'))[node]['ros__parameters']
+    values = node_parameters(yaml.safe_load(path.read_text(encoding='utf-8')), node)
     defaults = {param.name: param.default for param in rows}
     assert set(values) == set(defaults)
     assert {k: v for k, v in values.items() if defaults[k] != v} == {}
@@ -70,7 +71,7 @@ def test_board_detector_frame_is_the_one_the_planner_and_networks_take(path: Pat
     rate plan: 160x120) made a centred ball read as left of centre for the planner, whose
     frame_width and networks take 0..320."""
     data = yaml.safe_load(path.read_text(encoding='utf-8'))
-    detector = data.get('ball_detector', {}).get('ros__parameters', {})
-    planner = {**defaults(PLANNER_TABLE), **data.get('planner', {}).get('ros__parameters', {})}
+    detector = node_parameters(data, 'ball_detector', shared=False)
+    planner = {**defaults(PLANNER_TABLE), **node_parameters(data, 'planner', shared=False)}
     width = detector.get('frame_width', DetectorParams().frame_width)
     assert width == planner['frame_width'] == DetectorParams().frame_width

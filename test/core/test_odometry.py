@@ -7,6 +7,7 @@ import pytest
 import yaml
 
 from follower_core.odometry import EncoderOdometry, tick_delta, wrap_angle
+from follower_core.params_file import node_parameters
 
 R, L, N, BITS = 0.0325, 0.099, 192, 16
 TICK = 2 * math.pi * R / N          # metres per tick (eqs. 16-17), about 1.06 mm
@@ -195,7 +196,7 @@ def test_velocity_window_must_be_a_positive_integer(window):
 
 def test_node_yaml_uses_the_per_interval_twist_that_the_closed_loop_runner_mirrors():
     config = Path(__file__).resolve().parents[2] / 'follower_drivers' / 'config' / 'odometry.yaml'
-    params = yaml.safe_load(config.read_text(encoding='utf-8'))['/**/odometry']['ros__parameters']
+    params = node_parameters(yaml.safe_load(config.read_text(encoding='utf-8')), 'odometry')
     assert params['velocity_rolling_window_size'] == 1
 
 

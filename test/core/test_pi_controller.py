@@ -7,6 +7,7 @@ import pytest
 import yaml
 
 from follower_core import pi_controller as pi
+from follower_core.params_file import node_parameters
 from follower_core.pi_controller import (FirstOrderMotor, PIController, VelocityPIController,
                                          simulate_velocity_step, step_metrics)
 
@@ -29,7 +30,7 @@ def test_default_gains_meet_the_papers_step_response(tau, which, target):
 
 def test_library_defaults_match_the_node_yaml():
     with CONFIG.open(encoding='utf-8') as stream:
-        params = yaml.safe_load(stream)['/**/pi_controller']['ros__parameters']
+        params = node_parameters(yaml.safe_load(stream), 'pi_controller')
     assert params['kp_v'] == pi.DEFAULT_KP_V
     assert params['ki_v'] == pi.DEFAULT_KI_V
     assert params['kp_omega'] == pi.DEFAULT_KP_OMEGA

@@ -8,6 +8,7 @@ import yaml
 
 from follower_core.closed_loop import evaluate, run_episode
 from follower_core.parameters import defaults
+from follower_core.params_file import node_parameters
 from follower_core.sim import World, parse_scenario
 from follower_core.sim.evaluation import (REACH_DISTANCE, RunTracker, ball_reached,
                                           ended_at_rest, format_summary, run_summary)
@@ -137,7 +138,7 @@ def test_evaluate_counts_a_rest_at_the_ball_by_the_same_reach_distance():
 
 def test_sim_world_yaml_holds_the_table_defaults():
     path = ROOT / 'follower_drivers' / 'config' / 'sim_world.yaml'
-    values = yaml.safe_load(path.read_text())['sim_world']['ros__parameters']
+    values = node_parameters(yaml.safe_load(path.read_text()), 'sim_world')
     assert values == defaults(SIM_WORLD_TABLE)
     # The robot rows come from robot.yaml and cannot change under a running World.
     assert all(param.read_only for param in SIM_WORLD_PARAMETERS

@@ -225,6 +225,25 @@ class RosHarness:
         self.node.destroy_client(client)
         return list(future.result().results)
 
+    def get_parameters(self, node_name: str, names: list[str],
+                       timeout: float = 30.0) -> dict[str, Any]:
+        """Call <node>/get_parameters; return name -> Python value (None: not declared)."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        client = self.node.create_client(GetParameters, f'{node_name}/get_parameters')
+        assert self.spin_until(client.service_is_ready, timeout), \
+            f'{node_name}/get_parameters not available\n' + self.process_outputs()
+        # Sent again, up to three times, as in set_parameters (the reply topic may match late).
+        for _ in range(3):
+            future = client.call_async(GetParameters.Request(names=list(names)))
+            if self.spin_until(future.done, timeout / 3):
+                break
+            client.remove_pending_request(future)
+        assert future.done(), 'get_parameters call timed out\n' + self.process_outputs()
+        self.node.destroy_client(client)
+        return {name: parameter_value_to_python(value)
+                for name, value in zip(names, future.result().values)}
+
     def close(self) -> None:
         for process in reversed(self.processes):    # one at a time, as the launchers do
             process.interrupt()

@@ -15,6 +15,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState, Range
 
 from conftest import ROOT, RosHarness
+from follower_core.params_file import PARAMETERS, section_key
 from follower_drivers.hw import fake
 
 NODES = {'camera', 'ultrasonic', 'motor_driver', 'odometry', 'ball_detector', 'planner',
@@ -38,7 +39,7 @@ def _board(tmp_path: Path) -> tuple[Path, fake.FakePwmTree]:
                             exported=[('pwmchip0', 0), ('pwmchip0', 1)])
     board = yaml.safe_load((ROOT / 'follower_bringup' / 'config' / 'boards' / 'rpi4.yaml')
                            .read_text(encoding='utf-8'))
-    board['motor_driver']['ros__parameters']['pwm_sysfs_root'] = str(tree.root)
+    board[section_key(board, 'motor_driver')][PARAMETERS]['pwm_sysfs_root'] = str(tree.root)
     path = tmp_path / 'rpi4_fake_pwm.yaml'
     path.write_text(yaml.safe_dump(board), encoding='utf-8')
     return path, tree

@@ -11,12 +11,12 @@
     ticks_per_revolution: 192     # N: 48 CPR x4 (eQEP counts every edge of A and B)
     encoder_counter_bits: 16      # published counter width (the 32-bit eQEP count is wrapped)
     max_wheel_speed: 32.0         # rad/s: 300 rpm motors at 6 V
-camera:
+/**/camera:            # any namespace (a plain key only matches /camera)
   ros__parameters:
     backend: v4l2                 # a USB webcam (UVC) on the host USB port
     device: /dev/video0           # first V4L2 device
     frame_rate: 5.0               # Hz: the rate plan of docs/hardware.md for one 1 GHz core
-ultrasonic:
+/**/ultrasonic:        # any namespace (a plain key only matches /ultrasonic)
   ros__parameters:
     backend: gpio                 # HC-SR04s on P8
     rate: 5.0                     # Hz published: enough for a 0.5 s (here 1 s) planning step
@@ -24,7 +24,7 @@ ultrasonic:
     left_echo_pin: gpiochip1:12      # P8_12 = GPIO1_12: left ECHO via a 1k/2k divider (5 V -> 3.3 V)
     right_trigger_pin: gpiochip1:15  # P8_15 = GPIO1_15: right TRIG
     right_echo_pin: gpiochip1:14     # P8_16 = GPIO1_14: right ECHO via divider
-motor_driver:
+/**/motor_driver:      # any namespace (a plain key only matches /motor_driver)
   ros__parameters:
     backend: gpio                 # DRV8833 on two eHRPWM modules, encoders on the eQEPs
     encoder_rate: 25.0            # Hz: half the Pi's (rate plan, docs/hardware.md)
@@ -50,10 +50,10 @@ motor_driver:
 # the planner and the networks (x_angle 0..320 as trained) assume them. 160x120 (the rate
 # plan's first draft, docs/hardware.md) made x_angle 0..160: a centred ball read as left of
 # centre, and "close" needed a ball twice as near.
-planner:
+/**/planner:           # any namespace (a plain key only matches /planner)
   ros__parameters:
     backend: numpy                # no torch on the robot
     time_step: 1.0                # s: the rate plan for one core (the paper: 0.5 s)
-pi_controller:
+/**/pi_controller:     # any namespace (a plain key only matches /pi_controller)
   ros__parameters:
     control_rate: 25.0            # Hz: half the Pi's, still 12x the motors' 60 ms lag bandwidth

@@ -12,12 +12,12 @@
     ticks_per_revolution: 192     # N: 48 CPR magnetic encoder x4 edges, 1:1 at the wheel shaft
     encoder_counter_bits: 16      # software counter width (the odometry handles the wrap)
     max_wheel_speed: 32.0         # rad/s: 300 rpm motors at 6 V
-camera:
+/**/camera:            # any namespace (a plain key only matches /camera)
   ros__parameters:
     backend: v4l2                 # a USB webcam (UVC)
     device: /dev/video0           # first V4L2 device
     frame_rate: 20.0              # Hz: the rate plan of docs/hardware.md for a Pi 5
-ultrasonic:
+/**/ultrasonic:        # any namespace (a plain key only matches /ultrasonic)
   ros__parameters:
     backend: gpio                 # HC-SR04s on the 40-pin header
     rate: 10.0                    # Hz published; pings alternate 60 ms apart (8.3 Hz each)
@@ -25,7 +25,7 @@ ultrasonic:
     left_echo_pin: gpiochip0:24      # header pin 18, BCM 24: left ECHO via 1k/2k divider
     right_trigger_pin: gpiochip0:25  # header pin 22, BCM 25: right TRIG
     right_echo_pin: gpiochip0:8      # header pin 24, BCM 8: right ECHO via 1k/2k divider
-motor_driver:
+/**/motor_driver:      # any namespace (a plain key only matches /motor_driver)
   ros__parameters:
     backend: gpio                 # H-bridge and encoders on the header
     bridge: l298n                 # IN1/IN2 + ENA per motor (two of the RP1's four PWM channels)
@@ -47,11 +47,11 @@ motor_driver:
     right_encoder_a: gpiochip0:22 # header pin 15, BCM 22: right A
     right_encoder_b: gpiochip0:26 # header pin 37, BCM 26: right B
     right_encoder_inverted: true  # mirrored motor: its encoder counts down going forward
-ball_detector:
+/**/ball_detector:     # any namespace (a plain key only matches /ball_detector)
   ros__parameters:
     frame_width: 320              # px: the paper's working size
     frame_height: 240             # px
-planner:
+/**/planner:           # any namespace (a plain key only matches /planner)
   ros__parameters:
     backend: numpy                # no torch on the robot
     time_step: 0.5                # s: the paper's planning period
