@@ -2,7 +2,7 @@
 # motor_driver in one process. The robot geometry comes from follower_bringup/config/robot.yaml
 # (pass it too); the mock drivers read their own sections (camera.yaml, ultrasonic.yaml, ...).
 # The defaults, ranges and live/read-only flags are follower_core.sim.node_parameters'
-# SIM_WORLD_TABLE (test/core/test_sim_parameters.py checks this file against it). "Ball
+# SIM_WORLD_TABLE (test/core/test_parameter_tables.py checks this file against it). "Ball
 # reached" in the summary is follower_core.sim.evaluation.REACH_DISTANCE (0.6 m).
 /**/sim_world:         # any namespace (a plain key only matches /sim_world)
   ros__parameters:

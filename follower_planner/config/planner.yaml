@@ -1,5 +1,5 @@
 # planner node parameters: the defaults of follower_core.planner_config.PLANNER_TABLE
-# (test/core/test_planner_safety.py checks they are the same). Every one is live.
+# (test/core/test_parameter_tables.py checks they are the same). Every one is live.
 /**/planner:           # any namespace (a plain key only matches /planner)
   ros__parameters:
     model_path: ""

@@ -1,7 +1,7 @@
 """The sim_world node's parameters: the one table (defaults, units, ranges, live or read-only).
 
 ``follower_drivers/config/sim_world.yaml`` repeats the defaults for ``--params-file`` users;
-test/core/test_sim_parameters.py checks it against this table. The robot description rows come
+test/core/test_parameter_tables.py checks it against this table. The robot description rows come
 from :data:`follower_core.robot.ROBOT_TABLE`, all read-only here (the World is built with them).
 """
 from __future__ import annotations
