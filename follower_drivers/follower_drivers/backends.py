@@ -77,6 +77,11 @@ class CameraBackend(abc.ABC):
     def grab(self) -> np.ndarray | None:
         """Return the next HxWx3 uint8 BGR frame, or None when no frame is available."""
 
+    @property
+    def device(self) -> str:
+        """The camera as the diagnostics' hardware_id and messages name it."""
+        return getattr(self, 'what', 'camera')
+
     def close(self) -> None:
         """Release the device."""
 
@@ -238,6 +243,16 @@ class SonarBackend(abc.ABC):
     def read(self) -> tuple[float, float]:
         """Return (left_m, right_m) per REP 117."""
 
+    def faults(self) -> tuple[str, str]:
+        """What is wrong with each sensor's newest reading ('' = nothing the backend knows
+        of; a NaN reading without a fault is a missed echo), for the node's diagnostics."""
+        return '', ''
+
+    @property
+    def device(self) -> str:
+        """The sensors as the diagnostics' hardware_id names them."""
+        return 'sonars'
+
     def close(self) -> None:
         """Release the device."""
 
@@ -253,6 +268,16 @@ class MotorBackend(abc.ABC):
     def read_ticks(self) -> tuple[int, int]:
         """Return the raw (left, right) encoder counters."""
 
+    @property
+    def device(self) -> str:
+        """The motors as the diagnostics' hardware_id names them."""
+        return 'motors'
+
+    def guard_status(self) -> str:
+        """'' while the guard that turns the outputs off after a crash runs (or there is
+        none); else how it ended."""
+        return ''
+
     def stop(self) -> None:
         """Stop both wheels."""
         self.set_wheel_velocity(0.0, 0.0)
@@ -264,6 +289,8 @@ class MotorBackend(abc.ABC):
 
 class SimCamera(CameraBackend):
     """The simulated robot camera of a shared follower_core.sim.World."""
+
+    what = 'simulated camera'
 
     def __init__(self, world: Any, lock: threading.Lock) -> None:
         self._world = world
@@ -281,6 +308,8 @@ class SimSonar(SonarBackend):
     limits that the simulated sensors really have, so the Range messages report those.
     """
 
+    device = 'simulated HC-SR04 pair'
+
     def __init__(self, world: Any, lock: threading.Lock, config: Any = None) -> None:
         self._world = world
         self._lock = lock
@@ -296,6 +325,8 @@ class SimSonar(SonarBackend):
 
 class SimMotor(MotorBackend):
     """The simulated motors and encoders of a shared World."""
+
+    device = 'simulated motors and encoders'
 
     def __init__(self, world: Any, lock: threading.Lock) -> None:
         self._world = world

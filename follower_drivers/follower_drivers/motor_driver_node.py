@@ -9,6 +9,13 @@ from gpiod edges or eQEP; follower_drivers.hw.motor), ``fake`` (the same code on
 Safety: the wheels are stopped before the first command, on a bad command (missing joint,
 NaN), when commands stop for ``command_timeout``, and on shutdown (all outputs zero); a write
 error turns every output off and ends the node with status 1.
+
+The state goes to ``diagnostics`` (status ``motor_driver``, hardware_id the bridge and its PWM
+outputs; follower_core.device_health.MotorHealth decides): OK while it drives on live
+commands (or has had none yet), WARN with the cause while its watchdog holds the wheels
+stopped (commands stopped or were bad: the safe fallback works, nothing drives the robot),
+ERROR after a write error (sent before the node exits), when the encoders cannot be read, or
+when the PWM guard process ended. Published on change, else once a second.
 """
 from __future__ import annotations
 
@@ -18,6 +25,7 @@ from rclpy.node import Node
 from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
+from follower_core.device_health import MotorHealth
 from follower_core.freshness import is_stale
 from follower_core.hardware_params import (HARDWARE_BACKENDS, MOTOR_HARDWARE_TABLE,
                                            MOTOR_TABLE, duty_check)
@@ -26,6 +34,7 @@ from follower_core.parameters import merge, select
 from follower_core.robot import ROBOT_TABLE
 from follower_drivers.backends import BackendUnavailable, MotorBackend, make_motor_backend
 from follower_drivers.joint_state import wheel_values
+from follower_ros.diagnostics import StatusReporter
 from follower_ros.params import declare_table
 from follower_ros.qos import COMMAND_QOS, SENSOR_QOS
 from follower_ros.runner import StartupError, main_for
@@ -58,6 +67,9 @@ class MotorDriverNode(Node):
         except BackendUnavailable as exc:
             raise StartupError(str(exc)) from exc
         self.backend = backend
+        self.health = MotorHealth()
+        self.status = StatusReporter(self, hardware_id=backend.device)
+        self.ticks: tuple[int, int] | None = None
         self.backend.stop()
         self.command = (0.0, 0.0)
         self.last_command_time: Time | None = None
@@ -104,7 +116,33 @@ class MotorDriverNode(Node):
 
     def _apply_wheels(self, left: float, right: float) -> None:
         self.command = (left, right)
-        self.backend.set_wheel_velocity(left, right)
+        try:
+            self.backend.set_wheel_velocity(left, right)
+        except OSError as exc:
+            self.health.write_failed(str(exc))
+            self._report()                   # before the node ends (runner: exit 1)
+            raise
+
+    def _seconds(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _report(self) -> None:
+        """The health on diagnostics (on change, else once a second)."""
+        guard = self.backend.guard_status()
+        if guard:
+            self.health.guard_exited(guard)
+        values = [('command left (rad/s)', f'{self.command[0]:.3f}'),
+                  ('command right (rad/s)', f'{self.command[1]:.3f}'),
+                  ('command_timeout (s)', f'{self.values["command_timeout"]:g}')]
+        drives = getattr(self.backend, 'drives', None)
+        if drives is not None:
+            values += [(f'duty {side}', f'{direction * duty:+.3f}')
+                       for side, (direction, duty) in zip(('left', 'right'), drives)]
+        if self.ticks is not None:
+            values += [('encoder left (ticks)', str(self.ticks[0])),
+                       ('encoder right (ticks)', str(self.ticks[1]))]
+        seconds = self._seconds()
+        self.status.report_health(self.health.status(seconds), seconds, values)
 
     def stop(self) -> None:
         """Stop both wheels now."""
@@ -120,6 +158,9 @@ class MotorDriverNode(Node):
             self.last_command_time = None
             self.get_logger().warning(f'bad wheel command, wheels stopped: {exc}',
                                       throttle_duration_sec=2.0)
+            self.health.stopped(f'bad wheel command ({exc}): check what publishes '
+                                'wheel/command')
+            self._report()
             return
         limit = self.values['max_wheel_speed']
         limited = limit_wheel_speeds(left, right, limit)
@@ -132,6 +173,8 @@ class MotorDriverNode(Node):
             self.get_logger().info('wheel commands are back')
             self._timed_out = False
         self._apply_wheels(*limited)
+        self.health.command()
+        self._report()
 
     def _check_timeout(self) -> None:
         if self.last_command_time is None:
@@ -148,13 +191,23 @@ class MotorDriverNode(Node):
                     f'the clock went back {-age:.2f} s since the last wheel command: wheels '
                     'stopped until the next one')
                 self._timed_out = True
+            self.health.stopped(
+                f'no wheel command for command_timeout {timeout:g} s: is the pi_controller '
+                'running?' if age >= 0.0 else
+                'the clock went back since the last wheel command (until the next one)')
+            self._report()
 
     def _publish_encoders(self) -> None:
         try:
             left, right = self.backend.read_ticks()
         except (OSError, RuntimeError, ValueError) as exc:
             self.get_logger().warning(f'encoder read failed: {exc}', throttle_duration_sec=5.0)
+            self.health.encoder_read(self._seconds(), str(exc))
+            self._report()
             return
+        self.health.encoder_read(self._seconds())
+        self.ticks = (int(left), int(right))
+        self._report()
         message = JointState()
         message.header.stamp = self.get_clock().now().to_msg()
         message.name = [self.values['left_joint_name'], self.values['right_joint_name']]

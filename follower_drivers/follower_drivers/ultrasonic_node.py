@@ -4,6 +4,11 @@ Sensor 1 (left) publishes on ``range/left``, sensor 2 (right) on ``range/right``
 Backends: ``gpio`` (HC-SR04s on gpiod lines, follower_drivers.hw.sonar), ``fake`` (the same code
 on fake devices), ``sim`` (inside sim_world). A backend that cannot start (missing chip, no
 permission) is one log line and exit status 1.
+
+The sensors' health goes to ``diagnostics`` (status ``ultrasonic``, hardware_id the HC-SR04
+pins): OK while both answer, ERROR naming the sensor, its fault and what to check when one
+gives no valid reading for a while, WARN when most of its readings fail
+(follower_core.device_health.SonarPairHealth decides; published on change, else once a second).
 """
 from __future__ import annotations
 
@@ -13,11 +18,13 @@ from typing import Any
 from rclpy.node import Node
 from sensor_msgs.msg import Range
 
+from follower_core.device_health import SonarPairHealth
 from follower_core.hardware import sonar_slot
 from follower_core.hardware_params import (HARDWARE_BACKENDS, ULTRASONIC_HARDWARE_TABLE,
                                            ULTRASONIC_TABLE)
 from follower_core.sim import sonar as sonar_model
 from follower_drivers.backends import BackendUnavailable, SonarBackend, make_sonar_backend
+from follower_ros.diagnostics import StatusReporter
 from follower_ros.params import declare_table
 from follower_ros.qos import SENSOR_QOS
 from follower_ros.runner import StartupError, main_for
@@ -68,6 +75,8 @@ class UltrasonicNode(Node):
             float(sonar_model.MAX_RANGE))
         self.left_publisher = self.create_publisher(Range, 'range/left', SENSOR_QOS)
         self.right_publisher = self.create_publisher(Range, 'range/right', SENSOR_QOS)
+        self.health = SonarPairHealth()
+        self.status = StatusReporter(self, hardware_id=backend.device)
         self.timer = self.create_timer(1.0 / self.values['rate'], self._publish_ranges)
         detail = ''
         if self.hardware is not None:
@@ -104,14 +113,32 @@ class UltrasonicNode(Node):
         return message
 
     def _publish_ranges(self) -> None:
+        now = self.get_clock().now()
+        seconds = now.nanoseconds * 1e-9
+        error = ''
         try:
             left, right = self.backend.read()
         except (OSError, RuntimeError, ValueError) as exc:
             self.get_logger().warning(f'sonar read failed: {exc}', throttle_duration_sec=5.0)
             left = right = math.nan
-        stamp = self.get_clock().now().to_msg()
-        self.left_publisher.publish(self._message(self.values['left_frame_id'], left, stamp))
-        self.right_publisher.publish(self._message(self.values['right_frame_id'], right, stamp))
+            error = str(exc)
+        stamp = now.to_msg()
+        left_message = self._message(self.values['left_frame_id'], left, stamp)
+        right_message = self._message(self.values['right_frame_id'], right, stamp)
+        self.left_publisher.publish(left_message)
+        self.right_publisher.publish(right_message)
+        if error:
+            self.health.read_failed(seconds, error)
+        else:
+            self.health.reading(seconds, (left_message.range, right_message.range),
+                                self.backend.faults())
+        values = [('left range (m)', f'{left_message.range:.3f}'),
+                  ('right range (m)', f'{right_message.range:.3f}'),
+                  ('rate (Hz)', f'{self.values["rate"]:g}')]
+        if self.hardware is not None:
+            values += [('ping interval (s)', f'{self.backend.slot:.3f}'),
+                       ('echo_timeout (s)', f'{self.hardware["echo_timeout"]:g}')]
+        self.status.report_health(self.health.status(seconds), seconds, values)
 
     def destroy_node(self) -> None:
         """Release the sensors with the node."""

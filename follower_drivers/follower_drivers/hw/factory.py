@@ -4,9 +4,10 @@
 ``backend: fake`` runs the same classes on fake devices (follower_drivers.hw.fake): fake chips
 for every chip the pins name, HC-SR04 look-alikes at fixed distances
 (``FOLLOWER_FAKE_SONAR="left_m,right_m"``, default ``1.0,1.5``; ``none`` = no echo,
-``stuck`` = echo stuck high), a fake PWM tree (a temporary folder, or ``pwm_sysfs_root`` when
-that is not /sys/class/pwm, so a test can prepare a broken one) and a motor plant that turns
-the PWM duty into encoder edges.
+``stuck`` = echo stuck high; ``@PATH``: a file holding ``left_m,right_m``, read at every ping,
+so a test can unplug a sensor and plug it back while the node runs), a fake PWM tree (a
+temporary folder, or ``pwm_sysfs_root`` when that is not /sys/class/pwm, so a test can prepare
+a broken one) and a motor plant that turns the PWM duty into encoder edges.
 """
 from __future__ import annotations
 
@@ -44,6 +45,26 @@ def _fake_distance(text: str) -> float | str:
     return float(word)
 
 
+def _fake_distances(setting: str) -> list[Any]:
+    """The two fake sensors' distances of FOLLOWER_FAKE_SONAR (see the module docstring)."""
+    if setting.startswith('@'):
+        path = setting[1:]
+
+        def side(index: int) -> Callable[[], float | str]:
+            def distance() -> float | str:
+                try:
+                    with open(path, encoding='utf-8') as stream:
+                        return _fake_distance(stream.read().split(',')[index])
+                except (OSError, IndexError, ValueError):
+                    return fake.NO_ECHO            # an unreadable file: the sensor is gone
+            return distance
+        return [side(0), side(1)]
+    distances = setting.split(',')
+    if len(distances) != 2:
+        raise ValueError(f'{FAKE_SONAR_ENV} must be "left_m,right_m", got {distances}')
+    return [_fake_distance(distance) for distance in distances]
+
+
 def make_sonar(backend: str, values: Mapping[str, Any],
                report: Callable[[str], None] | None = None) -> GpioSonarPair:
     """The HC-SR04 pair on real (``gpio``) or fake (``fake``) lines."""
@@ -51,15 +72,13 @@ def make_sonar(backend: str, values: Mapping[str, Any],
     check_distinct(pins, parse_pin)
     if backend == 'fake':
         gpio: Any = fake
-        distances = os.environ.get(FAKE_SONAR_ENV, '1.0,1.5').split(',')
-        if len(distances) != 2:
-            raise ValueError(f'{FAKE_SONAR_ENV} must be "left_m,right_m", got {distances}')
+        distances = _fake_distances(os.environ.get(FAKE_SONAR_ENV, '1.0,1.5'))
         for side, distance in zip(('left', 'right'), distances):
             trigger_chip, trigger = _fake_chip(pins[f'{side}_trigger_pin'])
             echo_chip, echo = _fake_chip(pins[f'{side}_echo_pin'])
             if echo_chip is not trigger_chip:
                 raise ValueError('the fake sonars need trigger and echo on one chip')
-            fake.FakeSonar(trigger_chip, trigger, echo, _fake_distance(distance),
+            fake.FakeSonar(trigger_chip, trigger, echo, distance,
                            temperature=values['temperature'])
     else:
         gpio = real_gpio_library()

@@ -123,6 +123,7 @@ class HBridgeMotors(MotorBackend):
         names = ['left_pwm', 'right_pwm'] if bridge == 'l298n' else \
             ['left_pwm', 'left_pwm_reverse', 'right_pwm', 'right_pwm_reverse']
         outputs = [parse_pwm(pwm[name]) for name in names]
+        self.pwm_names = [pwm[name] for name in names]
         try:
             # The guard first: from the first enabled channel on, a dead process stops them.
             self.guard = PwmGuard([SysfsPwm.folder(pwm_root, chip, channel)
@@ -159,6 +160,18 @@ class HBridgeMotors(MotorBackend):
         if self.encoders is not None:
             self.encoders.set_direction(*(d if not f else -d for (d, _), f in
                                           zip(drives, self.inverted)))
+
+    @property
+    def device(self) -> str:
+        """'l298n bridge, PWM pwmchip0:0, pwmchip0:1' (the diagnostics' hardware_id)."""
+        return f'{self.bridge} bridge, PWM {", ".join(self.pwm_names)}'
+
+    def guard_status(self) -> str:
+        """'' while the PWM guard process runs, else its exit status."""
+        if self.guard is None:
+            return 'not running'
+        code = self.guard.process.poll()
+        return '' if code is None else f'exit status {code}'
 
     def read_ticks(self) -> tuple[int, int]:
         if self.encoders is None:

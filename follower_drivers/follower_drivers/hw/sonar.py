@@ -105,6 +105,8 @@ class GpioSonarPair(SonarBackend):
         self.temperature = temperature
         self.echo_timeout = echo_timeout
         self.report = report or (lambda text: None)
+        self.pins = tuple(f"{pins[f'{side}_trigger_pin']}/{pins[f'{side}_echo_pin']}"
+                          for side in ('left', 'right'))
         self.sensors: list[HcSr04] = []
         try:
             for side in ('left', 'right'):
@@ -119,6 +121,7 @@ class GpioSonarPair(SonarBackend):
         self._lock = threading.Lock()
         self._latest: list[tuple[float, float]] = [(math.nan, -math.inf)] * len(self.sensors)
         self._faults = [''] * len(self.sensors)
+        self._fresh = [True] * len(self.sensors)     # at the last read()
         self.pings: list[tuple[int, float]] = []      # (sensor, trigger time): the last 100
         self._stop = threading.Event()
         self._error: BaseException | None = None
@@ -160,8 +163,24 @@ class GpioSonarPair(SonarBackend):
             raise RuntimeError(f'sonar thread failed: {self._error}')
         oldest = time.monotonic() - 3.0 * self.schedule.slot * len(self.sensors)
         with self._lock:
-            values = [distance if at >= oldest else math.nan for distance, at in self._latest]
+            fresh = [at >= oldest for _, at in self._latest]
+            values = [distance if ok else math.nan
+                      for (distance, _), ok in zip(self._latest, fresh)]
+            self._fresh = fresh
         return values[0], values[1]
+
+    def faults(self) -> tuple[str, str]:
+        """Each sensor's fault at the last read(): its last ping's ('no echo', 'echo stuck
+        high ...'), or 'stalled' when its reading was too old to use."""
+        faults = [fault if ok else 'stalled (no new ping for three rounds)'
+                  for fault, ok in zip(self._faults, self._fresh)]
+        return faults[0], faults[1]
+
+    @property
+    def device(self) -> str:
+        """'HC-SR04 left TRIG/ECHO pins, right ...' (the diagnostics' hardware_id)."""
+        left, right = self.pins
+        return f'HC-SR04 left {left}, right {right}'
 
     def close(self) -> None:
         self._stop.set()

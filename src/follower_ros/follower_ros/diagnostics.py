@@ -11,9 +11,12 @@ from collections.abc import Iterable
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
+from follower_core import device_health
+from follower_core.device_health import Health
 from follower_ros.qos import COMMAND_QOS
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+LEVELS = {device_health.OK: OK, device_health.WARN: WARN, device_health.ERROR: ERROR}
 
 
 class StatusReporter:
@@ -47,3 +50,10 @@ class StatusReporter:
         self.publisher.publish(array)
         self._last, self._last_time = state, now
         return True
+
+    def report_health(self, health: Health, now: float,
+                      values: Iterable[tuple[str, str]] = ()) -> bool:
+        """:meth:`report` of a follower_core.device_health.Health (its level 0/1/2, message
+        and values, then ``values``)."""
+        return self.report(LEVELS[health.level], health.message, now,
+                           [*health.values, *values])
