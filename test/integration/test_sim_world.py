@@ -239,6 +239,43 @@ def test_a_graph_that_never_reports_ready_starts_after_ready_timeout(
     assert json.loads(summary.read_text())['start_time'] == pytest.approx(2.0, abs=0.02)
 
 
+def test_the_mock_drivers_report_ok_at_most_once_a_second_and_the_world_can_wait_for_them(
+        ros: RosHarness, tmp_path) -> None:
+    """The in-process camera, ultrasonic and motor_driver report their (simulated) devices on
+    diagnostics like the real drivers: OK, so start_when_ready can list them, and on change or
+    once a second of simulated time, not with every reading."""
+    summary = tmp_path / 'summary.json'
+    diagnostics = ros.subscribe('/diagnostics', DiagnosticArray)
+    clock = ros.subscribe('/clock', Clock)
+    sim = _start_sim(ros, real_time_factor=4.0, duration=2.0, summary_file=str(summary),
+                     start_when_ready='camera, ultrasonic, motor_driver, probe',
+                     ready_timeout=60.0)
+    # The probe's own status holds the world until this probe hears the three drivers.
+    ros.wait_for_publishers('/diagnostics', count=3)
+    gate = ros.publisher('/diagnostics', DiagnosticArray)
+    ros.wait_for_subscribers(gate)
+    ros.node.create_timer(0.1, lambda: gate.publish(_status('probe', DiagnosticStatus.OK)))
+    assert ros.spin_until(lambda: sim.returncode is not None, 60.0), sim.output()
+    assert sim.returncode == 0, sim.output()
+    assert 'graph ready after holding' in sim.output(), sim.output()   # all four were OK
+    assert json.loads(summary.read_text())['start_time'] < 60.0
+    ros.spin_for(0.2)
+    statuses = {}
+    for array in diagnostics:
+        for status in array.status:
+            if status.name != 'probe':
+                statuses.setdefault(status.name, []).append(status)
+    assert {'camera', 'ultrasonic', 'motor_driver'} <= set(statuses), statuses.keys()
+    span = _clock_time(clock)
+    for name in ('camera', 'ultrasonic', 'motor_driver'):
+        assert statuses[name][-1].level == DiagnosticStatus.OK, statuses[name][-1]
+        assert statuses[name][-1].hardware_id.startswith('simulated'), statuses[name][-1]
+        # Matched late, so fewer: never more than one a simulated second plus the changes.
+        changes = sum(1 for a, b in zip(statuses[name], statuses[name][1:])
+                      if (a.level, a.message) != (b.level, b.message))
+        assert len(statuses[name]) <= span + 2 + 2 * changes, (name, len(statuses[name]))
+
+
 def test_unknown_scenario_exits_1_with_a_clear_message(ros: RosHarness) -> None:
     sim = _start_sim(ros, scenario='no_such_world')
     assert sim.wait(timeout=30.0) == 1, sim.output()
