@@ -141,6 +141,9 @@ class MotorDriverNode(Node):
         if self.ticks is not None:
             values += [('encoder left (ticks)', str(self.ticks[0])),
                        ('encoder right (ticks)', str(self.ticks[1]))]
+        decode_errors = getattr(getattr(self.backend, 'encoders', None), 'decode_errors', None)
+        if decode_errors is not None:      # quadrature steps that skipped a state
+            values.append(('encoder decode errors', str(decode_errors)))
         seconds = self._seconds()
         self.status.report_health(self.health.status(seconds), seconds, values)
 
