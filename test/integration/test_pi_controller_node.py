@@ -28,6 +28,7 @@ def _start(ros: RosHarness, params: dict | None = None):
     ros.wait_for_subscribers(cmd_pub)
     ros.wait_for_subscribers(odom_pub)
     ros.wait_for_publishers('/wheel/command')
+    ros.wait_for_publishers('/cmd_vel_controlled')
     return process, commands, controlled, cmd_pub, odom_pub
 
 

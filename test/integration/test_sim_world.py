@@ -73,7 +73,8 @@ def test_sim_world_publishes_the_robot_topics_and_ground_truth_at_their_sim_rate
     clearance = ros.subscribe('/sim/min_clearance', Float64)
     topdown = ros.subscribe('/sim/topdown', Image)
     sim = _start_sim(ros, real_time_factor=2.0)
-    for received in (images, left, right, encoders, truth, ball, clock):  # each matched alone
+    for received in (images, left, right, encoders, truth, ball, collision, clearance, topdown,
+                     clock):                                  # each is matched on its own
         ros.wait_for_messages(received, 1, timeout=30.0)
     start = _clock_time(clock)
     assert ros.spin_until(lambda: _clock_time(clock) >= start + 3.0, 30.0), sim.output()
