@@ -37,7 +37,15 @@ Applied to every command after the network (and after the lost-ball search), in 
    nearer to a remembered point that a corner could come within 5 cm of. A remembered point
    in the footprint's straight path (within ``side_lookahead``, the live sonars seeing
    nothing near: the blind wedge between the cones) makes the robot turn away from it at
-   0.4 rad/s while it drives on (or, if that side is barred too, slow to ``slow_speed``).
+   0.4 rad/s while it drives on (or, if that side is barred too, slow to ``slow_speed``);
+7. boxed in: when steps 5-6 have held the robot for ``BLOCKED_TIME`` (the turn the planner
+   asks for refused while the robot at most creeps ahead at ``slow_speed``: forward barred by
+   the stop zone and a turn in place refused both ways near a remembered point, the deadlocks
+   of ``mlp:random:90063`` and of the audit world ``w4`` in docs/evaluation.md), it backs
+   straight off ``BACKOFF_DISTANCE`` at
+   ``BACKOFF_SPEED`` (no faster than ``max_reverse_speed``) along the way it came, unless a
+   remembered point lies behind the footprint; as soon as the planner's own command is
+   allowed again, that is what it gets.
 
 :meth:`SafetyLayer.zone_limit` alone (step 5) is what a fresh sonar reading re-applies to the
 command in force, so a stop does not wait for the next planning step. Pure computation: the
@@ -124,6 +132,11 @@ ROTATION_MARGIN = 0.05  # m, clearance kept by a turn in place (the benchmark's 
 PATH_TURN = 0.4         # rad/s, turn away from a remembered point in the straight path
 CLEAR_MARGIN = 0.05     # m short of a live range within which remembered points are kept
 CLEAR_CONE = 0.8        # fraction of the cone's half angle in which a live range clears
+# Boxed in (step 7): the layer holding the robot still while the planner asks it to move.
+TURN_REQUEST = 0.1      # rad/s: a request to turn at least this fast asks the robot to move
+BLOCKED_TIME = 1.0      # s of standing so before backing off (two 0.5 s planning steps)
+BACKOFF_DISTANCE = 0.08  # m straight back, then the planner's turn is free (ROTATION_MARGIN)
+BACKOFF_SPEED = 0.05    # m/s, at most max_reverse_speed (0 there: never back off)
 
 
 class EchoMemory:
@@ -226,10 +239,13 @@ class SafetyLayer:
         self.last = (0.0, 0.0)
         self.memory = EchoMemory(sonar)
         self.reason = ''                # why the last command was changed ('' if it was not)
+        self.blocked_for: float | None = None   # s held still while asked to move (step 7)
+        self.backing = 0.0              # m of the current back-off still to go
 
     def reset(self) -> None:
-        """The robot is at rest (after a stop): accelerate from zero."""
+        """The robot is at rest (after a stop): accelerate from zero, no back-off pending."""
         self.last = (0.0, 0.0)
+        self.blocked_for, self.backing = None, 0.0
 
     def forward_limit(self, view: SonarView) -> tuple[float, str]:
         """The largest forward speed the zones allow, with the reason when it is limited."""
@@ -357,6 +373,47 @@ class SafetyLayer:
             dt = max(0.0, float(dt))
             v = _towards(v, self.last[0], params.max_linear_accel * dt)
             omega = _towards(omega, self.last[1], params.max_angular_accel * dt)
-        v, omega = self.zone_limit((v, omega), view)
+        requested = (v, omega)
+        v, omega = self._unless_boxed_in(requested, self.zone_limit((v, omega), view), view, dt)
         self.last = (v, omega)
         return v, omega
+
+    def _unless_boxed_in(self, requested: tuple[float, float], command: tuple[float, float],
+                         view: SonarView, dt: float) -> tuple[float, float]:
+        """Step 7: ``command`` (steps 1-6), or a back-off when they have held the robot still
+        for ``BLOCKED_TIME`` while ``requested`` asks it to move."""
+        params = self.params
+        speed = min(BACKOFF_SPEED, params.max_reverse_speed)
+        # Held: the turn asked for refused while at most creeping ahead. A robot stopped in
+        # front of something with no turn asked for is waiting (a person in the way), not held.
+        held = abs(requested[1]) >= TURN_REQUEST and abs(command[1]) < TURN_REQUEST \
+            and command[0] <= params.slow_speed
+        resting = params.rest_when_close and view.close
+        if not (params.safety_enabled and speed > 0.0 and held and not resting
+                and self.reason and dt > 0.0):
+            self.blocked_for, self.backing = None, 0.0
+            return command
+        if self.backing <= 0.0:
+            self.blocked_for = 0.0 if self.blocked_for is None else self.blocked_for + dt
+            if self.blocked_for < BLOCKED_TIME - 1e-9:
+                return command
+            self.backing = BACKOFF_DISTANCE
+        if not self.rear_clear():
+            self.reason = 'boxed in, a remembered obstacle behind: held'
+            self.backing = 0.0
+            return command
+        v = min(speed, self.backing / dt)
+        self.backing -= v * dt
+        if self.backing <= 1e-9:
+            self.blocked_for, self.backing = None, 0.0     # count afresh if still held
+        self.reason = 'boxed in: backing off'
+        return -v, 0.0
+
+    def rear_clear(self) -> bool:
+        """No remembered point behind the footprint within a back-off's reach (and
+        ROTATION_MARGIN) across its width plus ``side_margin``."""
+        params = self.params
+        half_length, half_width = 0.5 * params.footprint_length, 0.5 * params.footprint_width
+        reach = half_length + BACKOFF_DISTANCE + ROTATION_MARGIN
+        return not any(-reach <= x < -half_length and abs(y) <= half_width + params.side_margin
+                       for x, y in self.memory.local())

@@ -2,10 +2,11 @@
 (follower_core.planner_inputs, .safety, .search, .planning, .planner_config), ROS-free."""
 import dataclasses
 import math
+from pathlib import Path
 
 import pytest
 
-from follower_core.closed_loop import evaluate, run_episode
+from follower_core.closed_loop import evaluate, model_policy, run_episode
 from follower_core.detection import DetectorParams
 from follower_core.parameters import defaults, validate
 from follower_core.planner_config import (GUARDED, PLANNER_TABLE, UNGUARDED,
@@ -13,7 +14,9 @@ from follower_core.planner_config import (GUARDED, PLANNER_TABLE, UNGUARDED,
 from follower_core.planner_inputs import PlannerInputs
 from follower_core.planning import PlanningLoop
 from follower_core.robot import ROBOT_TABLE
-from follower_core.safety import SafetyLayer, SafetyParams, SonarView
+from follower_core.planner_model import PlannerModel
+from follower_core.safety import (BACKOFF_DISTANCE, BACKOFF_SPEED, SafetyLayer, SafetyParams,
+                                  SonarView)
 from follower_core.search import BallSearch, SearchParams
 from follower_core.sim import parse_scenario
 from follower_core.sim.robot_model import RobotModelConfig
@@ -292,3 +295,64 @@ def test_turning_in_place_is_refused_only_towards_a_point_a_corner_can_reach():
     assert layer.zone_limit((0.0, 1.0), view()) == (0.0, 1.0)
     layer.memory.points = [(0.05, -0.16, 0.0, False)]  # beside, beyond the corners' reach
     assert layer.zone_limit((0.0, -1.0), view()) == (0.0, -1.0)
+
+
+# -- boxed in (step 7) ----------------------------------------------------------------------
+BOXED_IN = [(0.09, 0.05, 0.0, False), (0.09, -0.05, 0.0, False)]   # 1.5 cm ahead of both
+# front corners: a turn in place either way swings a corner nearer to one of them
+
+
+def drive_layer(layer, request, steps, range_ahead=0.10, dt=0.5):
+    """The layer's outputs over ``steps`` planning steps, its memory dead-reckoned over each
+    (as PlanningLoop does), with both sonars reading ``range_ahead`` less the way backed."""
+    outputs, backed = [], 0.0
+    for _ in range(steps):
+        command = layer.filter(request, view(range_ahead + backed, range_ahead + backed), dt)
+        layer.memory.advance(command, dt)
+        backed -= min(command[0], 0.0) * dt
+        outputs.append(command)
+    return outputs, backed
+
+
+def test_a_robot_boxed_in_backs_off_then_gets_the_turn_it_asked_for():
+    """The deadlock of mlp:random:90063 and audit world w4: forward barred, the turn refused
+    both ways. Before, the layer returned (0, 0) for as long as the planner asked."""
+    for request in ((0.03, 1.9), (0.0, -1.9)):                  # creeping on, or in place
+        layer = SafetyLayer()
+        layer.memory.points = list(BOXED_IN)
+        outputs, backed = drive_layer(layer, request, 10)
+        assert outputs[:2] == [(0.0, 0.0), (0.0, 0.0)]         # held for BLOCKED_TIME first
+        reverse = [(v, omega) for v, omega in outputs if v < 0.0]
+        assert reverse and all(-BACKOFF_SPEED <= v and omega == 0.0 for v, omega in reverse)
+        assert 0.0 < backed <= BACKOFF_DISTANCE + 1e-9           # straight back, a few cm
+        assert outputs[-1][1] == pytest.approx(request[1])     # then the turn it asked for
+
+
+def test_a_robot_boxed_in_with_something_remembered_behind_stays_still():
+    layer = SafetyLayer()
+    layer.memory.points = BOXED_IN + [(-0.12, 0.0, 0.0, False)]   # 4.5 cm behind the rear
+    outputs, _ = drive_layer(layer, (0.03, 1.9), 6)
+    assert outputs == [(0.0, 0.0)] * 6
+    assert 'behind' in layer.reason
+
+
+@pytest.mark.parametrize('request_, params', [
+    ((0.3, 0.0), SafetyParams()),                       # no turn asked: waiting, not held
+    ((0.03, 1.9), SafetyParams(max_reverse_speed=0.0)),  # reversing switched off
+])
+def test_no_back_off_without_a_refused_turn_or_with_reversing_off(request_, params):
+    layer = SafetyLayer(params)
+    layer.memory.points = list(BOXED_IN)
+    outputs, backed = drive_layer(layer, request_, 8)
+    assert backed == 0.0 and all(v >= 0.0 for v, _ in outputs)
+
+
+def test_the_robot_boxed_in_by_a_box_dropped_on_its_corner_backs_out_and_reaches_the_ball():
+    """Audit world w4 through the ROS-free loop: before, the robot stood 1.7 cm short of the
+    box, the turn it asked for refused both ways, for the last 22 s with the ball in view."""
+    root = Path(__file__).resolve().parents[2]
+    world = root / 'bench' / 'audit_worlds' / 'w4_thin_and_side.yaml'
+    model = PlannerModel.load(root / 'follower_planner' / 'models' / 'default_planner.json')
+    result = evaluate(run_episode(str(world), model_policy(model)))
+    assert result['collisions'] == 0
+    assert result['success'], result          # at rest at the ball, nothing touched
