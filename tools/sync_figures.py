@@ -23,7 +23,8 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCUMENTS = ('README.md', 'docs/evaluation.md', 'docs/hardware.md', 'docs/control.md')
+DOCUMENTS = ('README.md', 'docs/evaluation.md', 'docs/hardware.md', 'docs/control.md',
+             'docs/planner.md')
 NUMBER = re.compile(r'(\S+?)(<!--\s*json\s+file="([^"]+)"\s+path="([^"]+)"\s+fmt="([^"]+)"\s*-->)')
 CODE = re.compile(r'(\S+?)(<!--\s*code\s+name="([^"]+)"\s+fmt="([^"]+)"\s*-->)')
 TABLE = re.compile(r'(<!--\s*table\s+file="([^"]+)"\s*-->\n)((?:\|.*\n)+)')

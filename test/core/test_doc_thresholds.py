@@ -11,7 +11,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 # document, and how many code-sourced thresholds it quotes at least (a document that lost its
 # markers would otherwise pass with nothing checked)
-DOCUMENTS = {'README.md': 6, 'docs/control.md': 6, 'docs/hardware.md': 2}
+DOCUMENTS = {'README.md': 9, 'docs/control.md': 6, 'docs/hardware.md': 2, 'docs/planner.md': 3}
 
 
 @pytest.mark.parametrize('document', sorted(DOCUMENTS))
