@@ -5,7 +5,8 @@ ultrasonic, motor_driver, odometry, ball_detector, planner, pi_controller, at th
 rates) in each mode, lets it warm up, then measures from /proc over a window: CPU time of every
 process of the graph (utime + stime) per wall second, and resident (RSS) and proportional
 (PSS: shared libraries divided among the processes that map them) memory. A second board plan
-(the BeagleBone Black's rates: 5 Hz camera, 160x120 frames, 1 s planning) runs in one process,
+(the BeagleBone Black's rates, read from its board file: 5 Hz camera, 1 s planning, 25 Hz
+control and encoders, 5 Hz sonars; 320x240 frames as on every board) runs in one process,
 and the Pi 4 plan with the camera at 30 fps (issue 11's "the whole graph at 30 fps") in both
 modes. Every node runs on the default executor (follower_ros.runner; ``FOLLOWER_EXECUTOR``
 chooses), and the 30 fps plan also on rclpy's Python executor for comparison.
@@ -31,7 +32,7 @@ import cv2
 import numpy as np
 import yaml
 
-from follower_core.params_file import PARAMETERS, node_key
+from follower_core.params_file import PARAMETERS, node_key, node_parameters
 from follower_ros.runner import DEFAULT_EXECUTOR, EXECUTOR_ENV, PYTHON_EXECUTOR
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -39,12 +40,18 @@ RESULTS = ROOT / 'bench' / 'results'
 ROBOT = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'robot'
 BOARDS = ROOT / 'follower_bringup' / 'config' / 'boards'
 TICK = os.sysconf('SC_CLK_TCK')
-# The BeagleBone Black's rate plan (docs/hardware.md) on the Pi's pins (the fakes need gpiod
-# encoders: the eQEP is a kernel counter that no fake provides here).
-BBB_PLAN = {'camera': {'frame_rate': 5.0}, 'ultrasonic': {'rate': 5.0},
-            'motor_driver': {'encoder_rate': 25.0}, 'pi_controller': {'control_rate': 25.0},
-            'ball_detector': {'frame_width': 160, 'frame_height': 120},
-            'planner': {'time_step': 1.0}}
+# The BeagleBone Black's rate plan (docs/hardware.md), taken from its board file, on the Pi's
+# pins (the fakes need gpiod encoders: the eQEP is a kernel counter that no fake provides here).
+BBB_RATES = {'camera': 'frame_rate', 'ultrasonic': 'rate', 'motor_driver': 'encoder_rate',
+             'pi_controller': 'control_rate', 'planner': 'time_step'}
+
+
+def bbb_plan() -> dict[str, dict[str, float]]:
+    """node -> {rate parameter: value} of follower_bringup/config/boards/beaglebone_black.yaml."""
+    board = yaml.safe_load((BOARDS / 'beaglebone_black.yaml').read_text(encoding='utf-8'))
+    return {node: {name: node_parameters(board, node)[name]} for node, name in BBB_RATES.items()}
+
+
 COMPOSE = ROOT / 'install' / 'follower_bringup' / 'lib' / 'follower_bringup' / 'compose'
 # The board's share when perception and planning run on a laptop (docs/hardware.md).
 ON_BOARD = ['camera', 'ultrasonic', 'motor_driver', 'odometry', 'pi_controller']
@@ -163,7 +170,7 @@ RUN_LABELS = {
     'rpi4_plan_30fps_processes_python_executor':
         'the same, separate processes, on the Python executor',
     'beaglebone_plan_single_process': 'BeagleBone plan, `--single-process` (5 Hz camera, '
-                                      '160x120, 1 s planning, 25 Hz control and encoders, '
+                                      '320x240, 1 s planning, 25 Hz control and encoders, '
                                       '5 Hz sonars)',
     'fake_devices_alone': 'the fake devices alone (no ROS: fake chips, sonars, PWM tree, motor '
                           'plant)',
@@ -205,7 +212,8 @@ def main() -> None:
         video = Path(folder) / 'ball.avi'
         make_video(video)
         board = yaml.safe_load((BOARDS / 'rpi4.yaml').read_text(encoding='utf-8'))
-        for node, values in BBB_PLAN.items():
+        plan = bbb_plan()
+        for node, values in plan.items():
             board.setdefault(node_key(node), {PARAMETERS: {}})[PARAMETERS].update(values)
         bbb = Path(folder) / 'bbb_plan.yaml'
         bbb.write_text(yaml.safe_dump(board), encoding='utf-8')
@@ -247,7 +255,7 @@ def main() -> None:
               'note': 'fake sonars, motors and encoders; camera from a 320x240 MJPG clip; '
                       'the development machine is shared with other work (upper bounds)',
               'executor': env.get(EXECUTOR_ENV, DEFAULT_EXECUTOR),
-              'bbb_plan': BBB_PLAN, 'runs': runs}
+              'bbb_plan': plan, 'runs': runs}
     RESULTS.mkdir(parents=True, exist_ok=True)
     (RESULTS / 'footprint.json').write_text(json.dumps(result, indent=2) + '\n',
                                             encoding='utf-8')
