@@ -134,7 +134,10 @@ CLEAR_MARGIN = 0.05     # m short of a live range within which remembered points
 CLEAR_CONE = 0.8        # fraction of the cone's half angle in which a live range clears
 # Boxed in (step 7): the layer holding the robot still while the planner asks it to move.
 TURN_REQUEST = 0.1      # rad/s: a request to turn at least this fast asks the robot to move
-BLOCKED_TIME = 1.0      # s of standing so before backing off (two 0.5 s planning steps)
+BLOCKED_TIME = 5.0      # s held so before backing off: a recovery from a lasting deadlock, not
+# a reaction to a box that slides away (audit world w1b: held 4 s, then free; backing off
+# after 1 s there lost the ball in 3 of 3 graph runs), as Nav2 recovers only after its
+# progress checker's time allowance
 BACKOFF_DISTANCE = 0.08  # m straight back, then the planner's turn is free (ROTATION_MARGIN)
 BACKOFF_SPEED = 0.05    # m/s, at most max_reverse_speed (0 there: never back off)
 

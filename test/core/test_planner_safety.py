@@ -15,8 +15,8 @@ from follower_core.planner_inputs import PlannerInputs
 from follower_core.planning import PlanningLoop
 from follower_core.robot import ROBOT_TABLE
 from follower_core.planner_model import PlannerModel
-from follower_core.safety import (BACKOFF_DISTANCE, BACKOFF_SPEED, SafetyLayer, SafetyParams,
-                                  SonarView)
+from follower_core.safety import (BACKOFF_DISTANCE, BACKOFF_SPEED, BLOCKED_TIME, SafetyLayer,
+                                  SafetyParams, SonarView)
 from follower_core.search import BallSearch, SearchParams
 from follower_core.sim import parse_scenario
 from follower_core.sim.robot_model import RobotModelConfig
@@ -317,11 +317,12 @@ def drive_layer(layer, request, steps, range_ahead=0.10, dt=0.5):
 def test_a_robot_boxed_in_backs_off_then_gets_the_turn_it_asked_for():
     """The deadlock of mlp:random:90063 and audit world w4: forward barred, the turn refused
     both ways. Before, the layer returned (0, 0) for as long as the planner asked."""
+    held = round(BLOCKED_TIME / 0.5)                            # planning steps
     for request in ((0.03, 1.9), (0.0, -1.9)):                  # creeping on, or in place
         layer = SafetyLayer()
         layer.memory.points = list(BOXED_IN)
-        outputs, backed = drive_layer(layer, request, 10)
-        assert outputs[:2] == [(0.0, 0.0), (0.0, 0.0)]         # held for BLOCKED_TIME first
+        outputs, backed = drive_layer(layer, request, held + 8)
+        assert outputs[:held] == [(0.0, 0.0)] * held           # held for BLOCKED_TIME first
         reverse = [(v, omega) for v, omega in outputs if v < 0.0]
         assert reverse and all(-BACKOFF_SPEED <= v and omega == 0.0 for v, omega in reverse)
         assert 0.0 < backed <= BACKOFF_DISTANCE + 1e-9           # straight back, a few cm
@@ -331,8 +332,9 @@ def test_a_robot_boxed_in_backs_off_then_gets_the_turn_it_asked_for():
 def test_a_robot_boxed_in_with_something_remembered_behind_stays_still():
     layer = SafetyLayer()
     layer.memory.points = BOXED_IN + [(-0.12, 0.0, 0.0, False)]   # 4.5 cm behind the rear
-    outputs, _ = drive_layer(layer, (0.03, 1.9), 6)
-    assert outputs == [(0.0, 0.0)] * 6
+    steps = round(BLOCKED_TIME / 0.5) + 4
+    outputs, _ = drive_layer(layer, (0.03, 1.9), steps)
+    assert outputs == [(0.0, 0.0)] * steps
     assert 'behind' in layer.reason
 
 
@@ -343,7 +345,7 @@ def test_a_robot_boxed_in_with_something_remembered_behind_stays_still():
 def test_no_back_off_without_a_refused_turn_or_with_reversing_off(request_, params):
     layer = SafetyLayer(params)
     layer.memory.points = list(BOXED_IN)
-    outputs, backed = drive_layer(layer, request_, 8)
+    outputs, backed = drive_layer(layer, request_, round(BLOCKED_TIME / 0.5) + 6)
     assert backed == 0.0 and all(v >= 0.0 for v, _ in outputs)
 
 
