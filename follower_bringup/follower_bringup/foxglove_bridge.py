@@ -93,8 +93,8 @@ def to_plain(value: Any) -> Any:
         return [to_plain(v) for v in value.tolist()]
     if isinstance(value, (list, tuple)) or type(value).__name__ == 'array':
         return [to_plain(v) for v in value]
-    if isinstance(value, bytes):
-        return list(value)
+    if isinstance(value, bytes):      # a `byte` field (DiagnosticStatus.level) is one byte
+        return value[0] if len(value) == 1 else list(value)
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, np.generic):

@@ -29,8 +29,11 @@ ALL_NODES['sim_world'] = ('follower_drivers', 'sim_world', 'sim_world.yaml')
 # The graph's topics (relative names, so they follow --namespace) that --bag records and
 # --foxglove serves. Not /ball/debug_image or /sim/topdown: they are computed only while
 # someone subscribes (the Foxglove bridge asks for the debug image only while a client views it).
+# diagnostics: every node's status, so a bag says why the robot stopped (stale input, a
+# refused command, a device fault) next to what it sensed.
 GRAPH_TOPICS = ['camera/image_raw', 'ball/detection', 'ball/close', 'range/left', 'range/right',
-                'wheel/encoders', 'odom', 'cmd_vel', 'cmd_vel_controlled', 'wheel/command']
+                'wheel/encoders', 'odom', 'cmd_vel', 'cmd_vel_controlled', 'wheel/command',
+                'diagnostics']
 # The diagnostics statuses that say the graph is live: the planner plans on live sonar and
 # ball inputs, the controller on live cmd_vel and odom. sim_world holds the world until both
 # are OK (start_when_ready), so a run starts with the robot, however slowly the nodes start.

@@ -33,7 +33,8 @@ TYPES = {
     '/wheel/command': 'sensor_msgs/msg/JointState', '/clock': 'rosgraph_msgs/msg/Clock',
     '/sim/ground_truth/odom': 'nav_msgs/msg/Odometry',
     '/sim/ground_truth/ball': 'geometry_msgs/msg/PointStamped',
-    '/sim/collision': 'std_msgs/msg/Bool', '/sim/min_clearance': 'std_msgs/msg/Float64'}
+    '/sim/collision': 'std_msgs/msg/Bool', '/sim/min_clearance': 'std_msgs/msg/Float64',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
 # Rates in simulated time (README topic table); a recording may lose a few best-effort frames.
 RATES = {'/camera/image_raw': 15.0, '/range/left': 10.0, '/range/right': 10.0,
          '/wheel/encoders': 50.0, '/cmd_vel': 2.0, '/sim/ground_truth/odom': 50.0}
@@ -94,8 +95,11 @@ def test_the_bag_is_a_rosbag2_mcap_directory_with_every_graph_topic(recorded: Pa
 def test_messages_deserialize_and_their_bag_times_are_the_simulated_clock(
         recorded: Path) -> None:
     messages = read_rosbags(recorded)
+    statuses = set()
     for topic, stamp, data in messages:
         message = deserialize_message(data, message_class(TYPES[topic]))
+        if topic == '/diagnostics':
+            statuses |= {status.name for status in message.status}
         if topic == '/clock':
             # The recorder's clock is /clock: a /clock sample is written at about its own time
             # (arrival time: the recorder's clock may lag a few steps on a busy machine).
@@ -106,6 +110,8 @@ def test_messages_deserialize_and_their_bag_times_are_the_simulated_clock(
             assert len(message.data) == 320 * 240 * 3
             header = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
             assert abs(stamp - header) <= 1.0e9, (stamp, header)   # arrival vs capture time
+    # why the robot did what it did travels with what it sensed: the nodes' statuses
+    assert {'planner', 'pi_controller'} <= statuses, statuses
 
 
 def test_the_mcap_reader_sees_the_same_channels_schemas_and_messages(recorded: Path) -> None:

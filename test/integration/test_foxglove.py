@@ -31,7 +31,8 @@ EXPECTED = {
     '/cmd_vel': 'geometry_msgs/msg/Twist', '/cmd_vel_controlled': 'geometry_msgs/msg/Twist',
     '/ball/detection': 'geometry_msgs/msg/PointStamped',
     '/sim/ground_truth/ball': 'geometry_msgs/msg/PointStamped',
-    '/sim/collision': 'std_msgs/msg/Bool', '/wheel/command': 'sensor_msgs/msg/JointState'}
+    '/sim/collision': 'std_msgs/msg/Bool', '/wheel/command': 'sensor_msgs/msg/JointState',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
 
 
 def _free_port() -> int:
@@ -134,6 +135,8 @@ def test_sim_foxglove_serves_every_channel_with_its_schema(ros: RosHarness) -> N
     assert all(set(c['linear']) == {'x', 'y', 'z'} for c in commands)
     ranges = [json.loads(p) for _, p in received['/range/left']]
     assert all(r['radiation_type'] == 0 and r['max_range'] == 4.0 for r in ranges)
+    statuses = [s for _, p in received['/diagnostics'] for s in json.loads(p)['status']]
+    assert statuses and all(s['level'] in (0, 1, 2, 3) and s['name'] for s in statuses)
 
 
 def test_the_layout_in_the_repository_is_the_bridges() -> None:
