@@ -107,14 +107,14 @@ def matches(section: Section, node: str, namespace: str = '/') -> bool:
 
 
 def node_parameters(document: Any, node: str, namespace: str = '/', *,
-                    shared: bool = True) -> dict:
+                    every_node: bool = True) -> dict:
     """The parameters a params-file document gives the node, whatever the keys' form
     (``node``, ``/node``, ``/**/node``, ``/ns/node``, ``/**``): every section that matches,
-    merged in file order as rcl does. ``shared=False`` leaves out sections of every node
+    merged in file order as rcl does. ``every_node=False`` leaves out sections of every node
     (``/**``), e.g. to read a board file's ``motor_driver`` section alone."""
     merged: dict = {}
     for section in sections(document):
-        if (shared or section.node is not None) and matches(section, node, namespace):
+        if (every_node or section.node is not None) and matches(section, node, namespace):
             merged.update(section.parameters)
     return merged
 

@@ -41,8 +41,8 @@ def test_board_values_are_known_valid_described_and_pins_are_unique(path: Path):
         else:
             assert set(values) <= OTHER[node], (node, set(values) - OTHER[node])
     RobotParams(**data['/**']['ros__parameters'])
-    ultrasonic = node_parameters(data, 'ultrasonic', shared=False)
-    motor = node_parameters(data, 'motor_driver', shared=False)
+    ultrasonic = node_parameters(data, 'ultrasonic', every_node=False)
+    motor = node_parameters(data, 'motor_driver', every_node=False)
     for line in text.splitlines():
         if re.match(r'^\s+[a-z_0-9]+: \S', line):
             assert '#' in line, f'{path.name}: value without a description: {line.strip()}'
@@ -71,7 +71,7 @@ def test_board_detector_frame_is_the_one_the_planner_and_networks_take(path: Pat
     rate plan: 160x120) made a centred ball read as left of centre for the planner, whose
     frame_width and networks take 0..320."""
     data = yaml.safe_load(path.read_text(encoding='utf-8'))
-    detector = node_parameters(data, 'ball_detector', shared=False)
-    planner = {**defaults(PLANNER_TABLE), **node_parameters(data, 'planner', shared=False)}
+    detector = node_parameters(data, 'ball_detector', every_node=False)
+    planner = {**defaults(PLANNER_TABLE), **node_parameters(data, 'planner', every_node=False)}
     width = detector.get('frame_width', DetectorParams().frame_width)
     assert width == planner['frame_width'] == DetectorParams().frame_width

@@ -91,7 +91,7 @@ def test_key_line_puts_the_comment_where_the_shipped_files_have_it() -> None:
 
 
 DOCUMENT = {
-    '/**': {'ros__parameters': {'a': 1, 'shared': True}},
+    '/**': {'ros__parameters': {'a': 1, 'common': True}},
     'planner': {'ros__parameters': {'a': 2, 'plain': True}},
     '/**/planner': {'ros__parameters': {'a': 3, 'any': True}},
     '/robot1/planner': {'ros__parameters': {'a': 4}},
@@ -101,22 +101,22 @@ DOCUMENT = {
 
 
 @pytest.mark.parametrize('namespace, expected', [
-    ('/', {'a': 3, 'shared': True, 'plain': True, 'any': True}),
-    ('', {'a': 3, 'shared': True, 'plain': True, 'any': True}),
-    ('/robot1', {'a': 4, 'shared': True, 'any': True}),
-    ('robot2', {'a': 5, 'shared': True, 'any': True}),
-    ('/a/b', {'a': 3, 'shared': True, 'any': True}),
+    ('/', {'a': 3, 'common': True, 'plain': True, 'any': True}),
+    ('', {'a': 3, 'common': True, 'plain': True, 'any': True}),
+    ('/robot1', {'a': 4, 'common': True, 'any': True}),
+    ('robot2', {'a': 5, 'common': True, 'any': True}),
+    ('/a/b', {'a': 3, 'common': True, 'any': True}),
 ])
 def test_node_parameters_merge_the_matching_sections_in_file_order(namespace, expected):
     assert node_parameters(DOCUMENT, 'planner', namespace) == expected
 
 
-def test_a_plain_key_is_ignored_under_a_namespace_and_shared_sections_can_be_left_out():
+def test_a_plain_key_is_ignored_under_a_namespace_and_sections_of_every_node_can_be_left_out():
     plain = {'planner': {'ros__parameters': {'time_step': 1.0}}}
     assert node_parameters(plain, 'planner') == {'time_step': 1.0}
     assert node_parameters(plain, 'planner', '/robot1') == {}
-    assert node_parameters(DOCUMENT, 'camera', shared=False) == {'a': 6}
-    assert node_parameters(DOCUMENT, 'odometry') == {'a': 1, 'shared': True}
+    assert node_parameters(DOCUMENT, 'camera', every_node=False) == {'a': 6}
+    assert node_parameters(DOCUMENT, 'odometry') == {'a': 1, 'common': True}
     assert node_parameters(None, 'planner') == {}
 
 

@@ -97,8 +97,8 @@ def _override(folder: Path, node: str, values: dict[str, Any]) -> Path:
 def test_the_board_file_applies_under_a_namespace(ros: RosHarness) -> None:
     """The BeagleBone's pins, rates and planning period reach namespaced nodes, as shipped."""
     board = yaml.safe_load(BOARD.read_text(encoding='utf-8'))
-    sonar = node_parameters(board, 'ultrasonic', shared=False)
-    planner = node_parameters(board, 'planner', shared=False)
+    sonar = node_parameters(board, 'ultrasonic', every_node=False)
+    planner = node_parameters(board, 'planner', every_node=False)
     sonar_defaults = defaults(ULTRASONIC_TABLE + ULTRASONIC_HARDWARE_TABLE)
     names = ['rate', 'left_trigger_pin', 'right_echo_pin']
     assert all(sonar[name] != sonar_defaults[name] for name in names)   # else it proves nothing
