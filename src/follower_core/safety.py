@@ -38,14 +38,14 @@ Applied to every command after the network (and after the lost-ball search), in 
    in the footprint's straight path (within ``side_lookahead``, the live sonars seeing
    nothing near: the blind wedge between the cones) makes the robot turn away from it at
    0.4 rad/s while it drives on (or, if that side is barred too, slow to ``slow_speed``);
-7. boxed in: when steps 5-6 have held the robot for ``BLOCKED_TIME`` (the turn the planner
-   asks for refused while the robot at most creeps ahead at ``slow_speed``: forward barred by
-   the stop zone and a turn in place refused both ways near a remembered point, the deadlocks
-   of ``mlp:random:90063`` and of the audit world ``w4`` in docs/evaluation.md), it backs
-   straight off ``BACKOFF_DISTANCE`` at
-   ``BACKOFF_SPEED`` (no faster than ``max_reverse_speed``) along the way it came, unless a
-   remembered point lies behind the footprint; as soon as the planner's own command is
-   allowed again, that is what it gets.
+7. boxed in: when steps 5-6 have held the robot for ``BLOCKED_TIME`` without a break (the
+   turn the planner asks for refused while the robot at most creeps ahead at ``slow_speed``:
+   forward barred by the stop zone and a turn in place refused both ways near a remembered
+   point, the deadlock of the audit world ``bench/audit_worlds/w4_thin_and_side.yaml``), it
+   backs straight off ``BACKOFF_DISTANCE`` at ``BACKOFF_SPEED`` (no faster than
+   ``max_reverse_speed``, not through the acceleration limit: a jump of ``BACKOFF_SPEED``)
+   along the way it came, unless a remembered point lies behind the footprint; as soon as
+   the planner's own command is allowed again, that is what it gets.
 
 :meth:`SafetyLayer.zone_limit` alone (step 5) is what a fresh sonar reading re-applies to the
 command in force, so a stop does not wait for the next planning step. Pure computation: the
@@ -362,7 +362,7 @@ class SafetyLayer:
 
     def filter(self, command: tuple[float, float], view: SonarView,
                dt: float) -> tuple[float, float]:
-        """The safe version of ``command`` for the next ``dt`` s (steps 1-5)."""
+        """The safe version of ``command`` for the next ``dt`` s (steps 1-7)."""
         params = self.params
         self.reason = ''
         v, omega = (float(value) for value in command)

@@ -315,8 +315,8 @@ def drive_layer(layer, request, steps, range_ahead=0.10, dt=0.5):
 
 
 def test_a_robot_boxed_in_backs_off_then_gets_the_turn_it_asked_for():
-    """The deadlock of mlp:random:90063 and audit world w4: forward barred, the turn refused
-    both ways. Before, the layer returned (0, 0) for as long as the planner asked."""
+    """The deadlock of audit world w4: forward barred, the turn refused both ways. Before, the
+    layer returned (0, 0) for as long as the planner asked."""
     held = round(BLOCKED_TIME / 0.5)                            # planning steps
     for request in ((0.03, 1.9), (0.0, -1.9)):                  # creeping on, or in place
         layer = SafetyLayer()
