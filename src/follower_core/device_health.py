@@ -73,10 +73,10 @@ class SourceHealth:
     """One data source fed one reading at a time: ``reading(now, fault)``, ``fault`` '' for a
     valid reading, else what went wrong ('no echo'); ``status(now)`` per the module's rules."""
 
-    def __init__(self, name: str, hint=lambda fault: '', fault_time: float = FAULT_TIME) -> None:
+    def __init__(self, name: str, hint=lambda fault: '') -> None:
         self.name = name
         self.hint = hint
-        self.fault_time = float(fault_time)
+        self.fault_time = FAULT_TIME
         self._window: collections.deque[tuple[float, bool]] = collections.deque()
         self.readings = 0
         self.failed = 0                      # failed readings in total
@@ -105,6 +105,11 @@ class SourceHealth:
         while self._window and self._window[0][0] < now - self.fault_time:
             self._window.popleft()
 
+    def valid_rate(self, now: float) -> float:
+        """Valid readings per second over the last ``fault_time`` (0 without any)."""
+        self._forget(now)
+        return sum(1 for _, valid in self._window if valid) / self.fault_time
+
     def status(self, now: float) -> Health:
         """ERROR with no data, WARN when intermittent, else OK (see the module docstring)."""
         self._forget(now)
@@ -129,9 +134,9 @@ class SourceHealth:
 class SonarPairHealth:
     """The two sonars of the ``ultrasonic`` node: one :class:`SourceHealth` each."""
 
-    def __init__(self, fault_time: float = FAULT_TIME) -> None:
-        self.sensors = (SourceHealth('left sonar', sonar_hint, fault_time),
-                        SourceHealth('right sonar', sonar_hint, fault_time))
+    def __init__(self) -> None:
+        self.sensors = (SourceHealth('left sonar', sonar_hint),
+                        SourceHealth('right sonar', sonar_hint))
 
     def reading(self, now: float, values: tuple[float, float],
                 faults: tuple[str, str] = ('', '')) -> None:
@@ -158,49 +163,35 @@ class SonarPairHealth:
 class CameraHealth:
     """The ``camera`` node's device: grabs (a frame or none), the end of a video file."""
 
-    def __init__(self, device: str, hint: str = CAMERA_HINT,
-                 fault_time: float = FAULT_TIME) -> None:
-        self.device = device
-        self.source = SourceHealth(device, lambda fault: hint, fault_time)
+    def __init__(self, device: str) -> None:
+        self.source = SourceHealth(device, lambda fault: CAMERA_HINT)
         self.ended = False
-        self._frames: collections.deque[float] = collections.deque()
 
     def grabbed(self, now: float, frame: bool, fault: str = 'no frame') -> None:
         """One grab at ``now``: a frame, or none (``fault`` says why)."""
         self.source.reading(now, '' if frame else fault)
-        if frame:
-            if self._frames and now < self._frames[-1]:
-                self._frames.clear()
-            self._frames.append(now)
-            while self._frames and self._frames[0] < now - self.source.fault_time:
-                self._frames.popleft()
 
     def end_of_file(self) -> None:
         """A video file without loop ended: no frame will come again."""
         self.ended = True
 
-    def frame_rate(self, now: float) -> float:
-        """Frames per second over the last fault_time (0 without frames)."""
-        recent = [t for t in self._frames if t >= now - self.source.fault_time]
-        return len(recent) / self.source.fault_time
-
     def status(self, now: float) -> Health:
         values = (('frames', str(self.source.readings - self.source.failed)),
-                  ('frame rate (Hz)', f'{self.frame_rate(now):.1f}'))
+                  ('frame rate (Hz)', f'{self.source.valid_rate(now):.1f}'))
         if self.ended:
-            return Health(ERROR, f'{self.device}: end of the file, no more frames (set loop: '
+            return Health(ERROR, f'{self.source.name}: end of the file, no more frames (set loop: '
                                  'true to restart it)', values)
         health = self.source.status(now)
         if health.level == OK:
-            return Health(OK, f'{self.device}: frames arrive', values + health.values)
+            return Health(OK, f'{self.source.name}: frames arrive', values + health.values)
         return Health(health.level, health.message, values + health.values)
 
 
 class MotorHealth:
     """The ``motor_driver``: its watchdog, bad commands, writes, encoder reads, PWM guard."""
 
-    def __init__(self, fault_time: float = FAULT_TIME) -> None:
-        self.encoders = SourceHealth('encoders', lambda fault: ENCODER_HINT, fault_time)
+    def __init__(self) -> None:
+        self.encoders = SourceHealth('encoders', lambda fault: ENCODER_HINT)
         self.stop_cause = ''                 # why the watchdog stopped the wheels ('' driving)
         self.write_error = ''
         self.guard_ended = ''
