@@ -213,17 +213,21 @@ class RosHarness:
         request = SetParameters.Request()
         request.parameters = [Parameter(name, value=value).to_parameter_msg()
                               for name, value in values.items()]
-        # The service counts as ready once its request topic is matched; the reply topic may
-        # match later (seconds when the cores are busy) and a reply sent before is lost. Setting
-        # parameters is idempotent, so the request is sent again, up to three times.
+        return list(self._call(client, request, timeout).results)
+
+    def _call(self, client: Any, request: Any, timeout: float) -> Any:
+        """The response of an idempotent service call. The service counts as ready once its
+        request topic is matched; the reply topic may match later (seconds when the cores are
+        busy) and a reply sent before is lost, so the request is sent again, up to three
+        times."""
         for _ in range(3):
             future = client.call_async(request)
             if self.spin_until(future.done, timeout / 3):
                 break
             client.remove_pending_request(future)
-        assert future.done(), 'set_parameters call timed out'
+        assert future.done(), f'{client.srv_name} call timed out\n' + self.process_outputs()
         self.node.destroy_client(client)
-        return list(future.result().results)
+        return future.result()
 
     def get_parameters(self, node_name: str, names: list[str],
                        timeout: float = 30.0) -> dict[str, Any]:
@@ -233,16 +237,9 @@ class RosHarness:
         client = self.node.create_client(GetParameters, f'{node_name}/get_parameters')
         assert self.spin_until(client.service_is_ready, timeout), \
             f'{node_name}/get_parameters not available\n' + self.process_outputs()
-        # Sent again, up to three times, as in set_parameters (the reply topic may match late).
-        for _ in range(3):
-            future = client.call_async(GetParameters.Request(names=list(names)))
-            if self.spin_until(future.done, timeout / 3):
-                break
-            client.remove_pending_request(future)
-        assert future.done(), 'get_parameters call timed out\n' + self.process_outputs()
-        self.node.destroy_client(client)
+        response = self._call(client, GetParameters.Request(names=list(names)), timeout)
         return {name: parameter_value_to_python(value)
-                for name, value in zip(names, future.result().values)}
+                for name, value in zip(names, response.values)}
 
     def close(self) -> None:
         for process in reversed(self.processes):    # one at a time, as the launchers do

@@ -17,6 +17,7 @@ from conftest import RosHarness, package_config
 from follower_drivers.backends import CameraBackend
 from follower_drivers.camera_node import CameraNode
 from follower_drivers.hw import fake
+from follower_drivers.hw.factory import FAKE_SONAR_ENV
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -54,7 +55,7 @@ def test_an_unplugged_sonar_is_error_naming_it_and_ok_again_when_plugged_back(ro
     distances = ros.tmp_path / 'sonars.txt'
     _set_sonars(distances, '1.0,1.5')
     diagnostics = ros.subscribe('/diagnostics', DiagnosticArray)
-    ros.env['FOLLOWER_FAKE_SONAR'] = f'@{distances}'
+    ros.env[FAKE_SONAR_ENV] = f'@{distances}'
     ros.start('follower_drivers', 'ultrasonic',
               param_files=(package_config('follower_drivers', 'ultrasonic.yaml'),),
               params={'backend': 'fake'})

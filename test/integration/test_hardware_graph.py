@@ -118,7 +118,6 @@ def test_robot_with_an_unknown_board_or_a_missing_chip_stops_at_once(ros: RosHar
 def test_compose_gives_each_node_its_own_parameters_and_sigterm_exits_0(ros: RosHarness):
     import signal
 
-    from rcl_interfaces.srv import GetParameters
     process = ros.start('follower_bringup', 'compose',
                         args=('odometry', 'pi_controller', '-p', 'pi_controller.kp_v=2.5',
                               '-p', 'odometry.odom_frame_id=my_odom'))
@@ -126,16 +125,10 @@ def test_compose_gives_each_node_its_own_parameters_and_sigterm_exits_0(ros: Ros
                           set(ros.node.get_node_names()), 30.0), process.output()
 
     def value(node: str, name: str):
-        client = ros.node.create_client(GetParameters, f'/{node}/get_parameters')
-        assert ros.spin_until(client.service_is_ready, 20.0)
-        future = client.call_async(GetParameters.Request(names=[name]))
-        assert ros.spin_until(future.done, 20.0)
-        ros.node.destroy_client(client)
-        (result,) = future.result().values
-        return result
-    assert value('pi_controller', 'kp_v').double_value == 2.5
-    assert value('pi_controller', 'ki_v').double_value == 0.15        # its package file
-    assert value('odometry', 'odom_frame_id').string_value == 'my_odom'
-    assert value('odometry', 'wheel_radius').double_value == 0.0325   # robot.yaml
+        return ros.get_parameters(f'/{node}', [name])[name]
+    assert value('pi_controller', 'kp_v') == 2.5
+    assert value('pi_controller', 'ki_v') == 0.15        # its package file
+    assert value('odometry', 'odom_frame_id') == 'my_odom'
+    assert value('odometry', 'wheel_radius') == 0.0325   # robot.yaml
     process.popen.send_signal(signal.SIGTERM)
     assert process.wait(timeout=30.0) == 0, process.output()
