@@ -9,8 +9,10 @@ in the order of their first appearance in the files given (a later one wins), wh
 order :func:`node_parameters` merges them in.
 
 The shipped files key every node section ``/**/<node>`` (:func:`node_key`) and the robot
-description ``/**``; this module is the one place that knows the key forms, for the tools and
-tests that read or write a node's section.
+description ``/**``; this module is the one place of that form and of reading any form, for
+the tools and tests that read or write a node's section. The launchers' own override files
+key the exact node name instead (``/<ns>/<node>``, process_launcher; ``<node>`` in the root
+namespace, compose): they are written for one node, and are not read back here.
 """
 from __future__ import annotations
 
