@@ -153,7 +153,9 @@ class RosHarness:
     def wait_for_publishers(self, topic: str, count: int = 1, timeout: float = 15.0) -> None:
         """Block until `count` publishers of `topic` are known to the graph and matched every
         subscription this probe holds on it (a publisher the graph knows of may not have
-        matched yet: what it sends meanwhile is lost)."""
+        matched yet: what it sends meanwhile is lost). Matching is found on each side on its
+        own: the publisher may still match this subscription a little later, so a message
+        sent only once (a status on change) is waited for, not assumed."""
         name = '/' + topic.lstrip('/')
         ours = [s for s in self.subscriptions if s.topic_name == name]
 

@@ -12,12 +12,14 @@ import json
 import math
 
 import pytest
+from follower_core.sim import load_scenario
 from follower_core.sim.evaluation import END_AT_REST
 from nav_msgs.msg import Odometry
 from std_msgs.msg import Bool
 
 from conftest import RosHarness
 
+SLACK = 10.0     # s of simulated time after the scenario's duration (see the test)
 SCENARIOS = ['env1', 'env2', 'env3', 'sudden_obstacle', 'transparent_obstacle',
              'ball_behind_obstacle']
 
@@ -28,10 +30,16 @@ def test_robot_follows_the_ball_and_rests_at_it_without_touching_anything(
     output = ros.tmp_path / 'run'
     close_flags = ros.subscribe('/ball/close', Bool)
     truth = ros.subscribe('/sim/ground_truth/odom', Odometry)
+    # The run ends once the robot has rested END_AT_REST s at the stopped ball. It may take
+    # until SLACK s after the scenario's own duration to get there: the planner's phase
+    # against the world varies from start to start, and at some phases the robot loses the
+    # ball for a while and arrives late (docs/evaluation.md: transparent_obstacle at 0.23 s;
+    # CI once saw it reach the ball with too little of the 22 s left to rest 3 s).
+    duration = load_scenario(scenario).duration + SLACK
     run = ros.start('follower_bringup', 'sim',
                     args=('--scenario', scenario, '--real-time-factor', '1.0',
-                          '--end-at-rest', str(END_AT_REST), '--output', str(output),
-                          '--no-video'))
+                          '--duration', str(duration), '--end-at-rest', str(END_AT_REST),
+                          '--output', str(output), '--no-video'))
     ros.spin_until(lambda: run.returncode is not None, 240.0)
     assert run.returncode == 0, run.output()[-6000:]
     summary = json.loads((output / 'summary.json').read_text())

@@ -143,15 +143,22 @@ def _levels(diagnostics: list) -> list[bytes]:
     return [status.level for array in diagnostics for status in array.status]
 
 
-def _drive_to_end(ros: RosHarness, encoders, odom: list, t: float, ticks: int) -> Odometry:
-    """Repeat the last sample at later stamps until odom shows it; return that odom."""
+def _repeat_until(ros: RosHarness, encoders, t: float, ticks: int, done) -> float:
+    """Repeat the sample (t, ticks) at later stamps, 0.02 s apart, until done(); return the
+    last stamp sent."""
     stamp = {'t': t}
 
-    def seen() -> bool:
+    def repeated() -> bool:
         stamp['t'] += 0.02
         encoders.publish(_encoders(stamp['t'], ticks, ticks))
-        return bool(odom) and _seconds(odom[-1]) >= t
-    assert ros.spin_until(seen, 10.0), ros.process_outputs()
+        return done()
+    assert ros.spin_until(repeated, 10.0), ros.process_outputs()
+    return stamp['t']
+
+
+def _drive_to_end(ros: RosHarness, encoders, odom: list, t: float, ticks: int) -> Odometry:
+    """Repeat the last sample at later stamps until odom shows it; return that odom."""
+    _repeat_until(ros, encoders, t, ticks, lambda: bool(odom) and _seconds(odom[-1]) >= t)
     return odom[-1]
 
 
@@ -237,13 +244,17 @@ def test_parameters_set_at_run_time_take_effect_or_are_refused(ros: RosHarness) 
     step = round(0.25 * 0.02 / TICK)              # 0.25 m/s = 7.7 rad/s at the wheels
     last = _drive_to_end(ros, encoders, odom, 1.02, step)
     assert last.header.frame_id == 'odom_b'
+    # Plausible readings are reported. A status goes out on change, then once a second of
+    # stamp time, and a publisher may match the probe after the probe matched it (CI lost the
+    # first OK so): readings go on until a status arrives.
+    t = _repeat_until(ros, encoders, _seconds(last), step, lambda: bool(diagnostics))
     assert DiagnosticStatus.ERROR not in _levels(diagnostics)
-    assert DiagnosticStatus.OK in _levels(diagnostics)      # plausible readings are reported
+    assert DiagnosticStatus.OK in _levels(diagnostics)
 
     # A motor limit of 2 rad/s makes the same 7.7 rad/s implausible: rejected at once.
     (result,) = ros.set_parameters('/odometry', {'max_wheel_speed': 2.0})
     assert result.successful, result.reason
-    t, ticks = _seconds(last), step
+    ticks = step
     for _ in range(5):
         t += 0.02
         ticks += step
